@@ -676,6 +676,70 @@ def _heun_correct(delta, x, u, omega, F_ext, T_ext, F0, T0, F1, T1, inv_m, inv_i
     return x2, u2, w2
 
 
+@numba.njit(cache=True)
+def _candidates(x, radius, free, lx, ly, lz, reach):
+    """Walls within reach and (only when there is more than one particle) pairs within reach,
+    sorted by record key."""
+    cand = _walls_only(x, radius, free, ly, reach)
+    if x.shape[0] > 1:
+        pairs = _pair_candidates(x, radius, free, lx, ly, lz, reach)
+        if pairs.shape[0]:
+            cand = np.concatenate((cand, pairs))
+    return _sort_by_key(cand, x.shape[0])
+
+
+@numba.njit(cache=True)
+def _forces(t, dt, x, u, omega, radius, mass, free, u_crit, k_grav, rho, lx, ly, lz, wall_vel, prm,
+            rec_f, rec_i, reach):
+    """Records merged with the candidates within reach, then the collision force and torque and
+    the normal, tangential and lubrication parts at (x, u, omega) and time t."""
+    n = x.shape[0]
+    rec_f, rec_i = _merge(rec_f, rec_i, _candidates(x, radius, free, lx, ly, lz, reach), n)
+    F = np.empty((n, 3))
+    T = np.empty((n, 3))
+    Fn = np.empty((n, 3))
+    Ft = np.empty((n, 3))
+    Fl = np.empty((n, 3))
+    _evaluate(t, dt, x, u, omega, radius, mass, free, u_crit, k_grav, rho, lx, ly, lz, wall_vel,
+              prm, rec_f, rec_i, F, T, Fn, Ft, Fl)
+    return rec_f, rec_i, F, T, Fn, Ft, Fl
+
+
+@numba.njit(cache=True)
+def _integrate(t, dt, span, n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, moving, radius, mass,
+               free, u_crit, k_grav, rho, lx, ly, lz, wall_vel, prm, rec_f, rec_i, reach):
+    """The sub-step loop of :func:`integrate` (Heun, springs, wrap; ``moving`` the particles it
+    advances, ``free`` the model's); returns x, u, omega, the accumulated sum(delta (F_c0 + F_c1)/2) of force, torque, normal, tangential and lubrication
+    parts, and the records."""
+    n = x.shape[0]
+    delta = span / n_sub
+    acc_f = np.zeros((n, 3))
+    acc_t = np.zeros((n, 3))
+    acc_n = np.zeros((n, 3))
+    acc_s = np.zeros((n, 3))
+    acc_l = np.zeros((n, 3))
+    for i in range(n_sub):
+        ti = t + i * delta
+        rec_f, rec_i, F0, T0, n0, s0, l0 = _forces(ti, dt, x, u, omega, radius, mass, free, u_crit,
+                                                   k_grav, rho, lx, ly, lz, wall_vel, prm, rec_f,
+                                                   rec_i, reach)
+        x1, u1, w1 = _heun_predict(delta, x, u, omega, F_ext, T_ext, F0, T0, inv_m, inv_i, moving)
+        rec_f, rec_i, F1, T1, n1, s1, l1 = _forces(ti + delta, dt, x1, u1, w1, radius, mass, free,
+                                                   u_crit, k_grav, rho, lx, ly, lz, wall_vel, prm,
+                                                   rec_f, rec_i, reach)
+        x, u, omega = _heun_correct(delta, x, u, omega, F_ext, T_ext, F0, T0, F1, T1, inv_m, inv_i,
+                                    moving, lx, lz, acc_f, acc_t)
+        half = 0.5 * delta
+        for a in range(n):
+            for d in range(3):
+                acc_n[a, d] += half * (n0[a, d] + n1[a, d])
+                acc_s[a, d] += half * (s0[a, d] + s1[a, d])
+                acc_l[a, d] += half * (l0[a, d] + l1[a, d])
+        rec_f, rec_i = _advance(delta, x, u, omega, radius, lx, ly, lz, wall_vel, prm, rec_f, rec_i,
+                                reach)
+    return x, u, omega, acc_f, acc_t, acc_n, acc_s, acc_l, rec_f, rec_i
+
+
 # ----------------------------------------------------------------------------- model
 class CollisionModel:
     """Collision forces and contact records of a particle scene.
@@ -743,13 +807,9 @@ class CollisionModel:
 
     def candidates(self, x) -> np.ndarray:
         """Walls within reach and (only when n > 1) pairs within reach, sorted by record key."""
-        x = np.ascontiguousarray(x, dtype=np.float64)
-        walls = _walls_only(x, self.radius, self.free, self.ly, self._reach)
-        if self.n > 1:
-            pairs = self.pair_search(x)
-            if pairs.shape[0]:
-                walls = np.concatenate((walls, pairs))
-        return _sort_by_key(walls, self.n)
+        self.n_pair_searches += self.n > 1
+        return _candidates(np.ascontiguousarray(x, dtype=np.float64), self.radius, self.free,
+                           self.lx, self.ly, self.lz, self._reach)
 
     # ---------------------------------------------------------------- forces
     def forces(self, t, dt, x, u, omega):
@@ -765,18 +825,16 @@ class CollisionModel:
         omega = np.ascontiguousarray(omega, dtype=np.float64)
         if not dt > 0:
             raise ValueError(f"collisions: dt = {dt!r} must be > 0")
-        cand = self.candidates(x)
-        self.rec_f, self.rec_i = _merge(self.rec_f, self.rec_i, cand, self.n)
-        n = self.n
-        F = np.empty((n, 3))
-        T = np.empty((n, 3))
-        Fn = np.empty((n, 3))
-        Ft = np.empty((n, 3))
-        Fl = np.empty((n, 3))
-        _evaluate(float(t), float(dt), x, u, omega, self.radius, self.mass, self.free, self._u_crit,
-                  self._k_grav, self._rho, self.lx, self.ly, self.lz, self.wall_velocity, self._prm,
-                  self.rec_f, self.rec_i, F, T, Fn, Ft, Fl)
+        self.n_pair_searches += self.n > 1
+        self.rec_f, self.rec_i, F, T, Fn, Ft, Fl = _forces(
+            float(t), float(dt), x, u, omega, *self._kernel_args())
         return F, T, {"normal": Fn, "tangential": Ft, "lubrication": Fl}
+
+    def _kernel_args(self):
+        """The model's constants and records in the order of ``_forces`` after (t, dt, x, u, omega)."""
+        return (self.radius, self.mass, self.free, self._u_crit, self._k_grav, self._rho, self.lx,
+                self.ly, self.lz, self.wall_velocity, self._prm, self.rec_f, self.rec_i,
+                self._reach)
 
     def advance_springs(self, delta, x, u, omega):
         """Tangential-spring update over a particle sub-step of length delta, at the state reached
@@ -877,20 +935,15 @@ def integrate(model: CollisionModel, t, dt, span, n_sub, x, u, omega, F_ext, T_e
     inertia = np.asarray(inertia, dtype=np.float64)
     inv_m = np.where(free, 1.0 / np.where(free, mass, 1.0), 0.0)
     inv_i = np.where(free, 1.0 / np.where(free, inertia, 1.0), 0.0)
-    delta = span / n_sub
-    acc = {k: np.zeros((n, 3)) for k in ("force", "torque", "force_normal", "force_tangential",
-                                         "force_lubrication")}
-    for i in range(n_sub):
-        ti = t + i * delta
-        F0, T0, p0 = model.forces(ti, dt, x, u, omega)
-        x1, u1, w1 = _heun_predict(delta, x, u, omega, F_ext, T_ext, F0, T0, inv_m, inv_i, free)
-        F1, T1, p1 = model.forces(ti + delta, dt, x1, u1, w1)
-        x, u, omega = _heun_correct(delta, x, u, omega, F_ext, T_ext, F0, T0, F1, T1, inv_m, inv_i,
-                                    free, model.lx, model.lz, acc["force"], acc["torque"])
-        for key in ("normal", "tangential", "lubrication"):
-            acc["force_" + key] += (0.5 * delta) * (p0[key] + p1[key])
-        model.advance_springs(delta, x, u, omega)
-    out = {k: v / span for k, v in acc.items()}
+    if not dt > 0:
+        raise ValueError(f"collisions: dt = {dt!r} must be > 0")
+    args = model._kernel_args()
+    x, u, omega, *acc, model.rec_f, model.rec_i = _integrate(
+        float(t), float(dt), float(span), n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, free,
+        *args)
+    model.n_pair_searches += 2 * n_sub * (n > 1)
+    names = ("force", "torque", "force_normal", "force_tangential", "force_lubrication")
+    out = {k: v / span for k, v in zip(names, acc)}
     out.update(x=x, u=u, omega=omega)
     return out
 
