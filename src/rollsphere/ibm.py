@@ -64,25 +64,21 @@ def _support(xm, o, h):
 
 # ----------------------------------------------------------------------------- kernels
 @nb.njit(cache=True)
-def volume_fraction_box(offset, centre, radius, h, i0, j0, k0, out):
-    """Volume fractions alpha of one sphere for the cells centred at ((i + o_x) h, (j + o_y) h,
-    (k + o_z) h) in the box starting at (i0, j0, k0) with out.shape cells (indices may run outside
-    [0, n) in x and z; the caller wraps). alpha = sum_m max(-d_m, 0) / sum_m |d_m| over the 8
-    corners, d = |x - x_p|/R - 1 [KF12]."""
-    bx, by, bz = out.shape
+def _corner_distances(offset, centre, radius, h, i0, j0, k0, d):
+    """d = |x - x_p|/R - 1 on the corner lattice (i + o - 1/2) h of the box starting at cell
+    (i0, j0, k0), d.shape = box + 1. A cell with corners of both signs has all its corners within
+    its diagonal sqrt(3) h of the surface, so only corners in that band need the distance; the
+    others only need its sign (+-1)."""
+    bx, by, bz = d.shape
     ox, oy, oz = offset[0], offset[1], offset[2]
-    # signed distances on the corner lattice of the box (corners at (i + o - 1/2) h). A cell with
-    # corners of both signs has all its corners within its diagonal sqrt(3) h of the surface, so
-    # only corners in that band need the distance; the others only need its sign.
     band = math.sqrt(3.0) * h
     r_in2 = max(radius - band, 0.0) ** 2
     r_out2 = (radius + band) ** 2
-    d = np.empty((bx + 1, by + 1, bz + 1))
-    for a in range(bx + 1):
+    for a in range(bx):
         x = (i0 + a + ox - 0.5) * h - centre[0]
-        for b in range(by + 1):
+        for b in range(by):
             y = (j0 + b + oy - 0.5) * h - centre[1]
-            for c in range(bz + 1):
+            for c in range(bz):
                 z = (k0 + c + oz - 0.5) * h - centre[2]
                 q = x * x + y * y + z * z
                 if q <= r_in2:
@@ -91,62 +87,106 @@ def volume_fraction_box(offset, centre, radius, h, i0, j0, k0, out):
                     d[a, b, c] = 1.0
                 else:
                     d[a, b, c] = math.sqrt(q) / radius - 1.0
-    for a in range(bx):
-        for b in range(by):
-            for c in range(bz):
-                num = 0.0
-                den = 0.0
-                for da in range(2):
-                    for db in range(2):
-                        for dc in range(2):
-                            v = d[a + da, b + db, c + dc]
-                            den += abs(v)
-                            if v < 0.0:
-                                num -= v
-                out[a, b, c] = num / den if den > 0.0 else 0.0
+
+
+@nb.njit(cache=True, inline="always")
+def _corner_rule(d, a, b, c):
+    """alpha = sum_m max(-d_m, 0) / sum_m |d_m| over the 8 corners of cell (a, b, c) [KF12]."""
+    num = 0.0
+    den = 0.0
+    for da in range(2):
+        for db in range(2):
+            for dc in range(2):
+                v = d[a + da, b + db, c + dc]
+                den += abs(v)
+                if v < 0.0:
+                    num -= v
+    return num / den if den > 0.0 else 0.0
 
 
 @nb.njit(cache=True)
-def inner_integrals(field, comp, alpha, i0, j0, k0, centre, h, out_lin, out_ang):
-    """Add sum alpha u_c h^3 to out_lin[comp] and sum alpha (r x e_c u_c) h^3 to out_ang, with r
-    the position relative to the sphere centre (unwrapped box coordinates)."""
-    nx, nyc, nz = field.shape
-    bx, by, bz = alpha.shape
-    ox, oy, oz = OFFSETS[comp, 0], OFFSETS[comp, 1], OFFSETS[comp, 2]
-    h3 = h * h * h
-    s = 0.0
-    t0 = 0.0
-    t1 = 0.0
-    t2 = 0.0
+def volume_fraction_box(offset, centre, radius, h, i0, j0, k0, out):
+    """Volume fractions alpha of one sphere for the cells centred at ((i + o_x) h, (j + o_y) h,
+    (k + o_z) h) in the box starting at (i0, j0, k0) with out.shape cells (indices may run outside
+    [0, n) in x and z; the caller wraps): the 8-corner rule of ``_corner_rule``."""
+    bx, by, bz = out.shape
+    d = np.empty((bx + 1, by + 1, bz + 1))
+    _corner_distances(offset, centre, radius, h, i0, j0, k0, d)
     for a in range(bx):
-        i = (i0 + a) % nx
-        rx = (i0 + a + ox) * h - centre[0]
         for b in range(by):
-            j = j0 + b
-            if j < 0 or j >= nyc:
-                continue
-            ry = (j + oy) * h - centre[1]
             for c in range(bz):
-                al = alpha[a, b, c]
-                if al == 0.0:
-                    continue
-                rz = (k0 + c + oz) * h - centre[2]
-                val = al * field[i, j, (k0 + c) % nz]
-                s += val
-                # r x (e_comp val)
-                if comp == 0:
-                    t1 += rz * val
-                    t2 -= ry * val
-                elif comp == 1:
-                    t0 -= rz * val
-                    t2 += rx * val
-                else:
-                    t0 += ry * val
-                    t1 -= rx * val
-    out_lin[comp] += s * h3
-    out_ang[0] += t0 * h3
-    out_ang[1] += t1 * h3
-    out_ang[2] += t2 * h3
+                out[a, b, c] = _corner_rule(d, a, b, c)
+
+
+@nb.njit(cache=True)
+def inner_integrals(fields, x, radius, h, out_lin, out_ang):
+    """out_lin[p, c] = sum alpha u_c h^3 and out_ang[p] = sum alpha r x (e_c u_c) h^3 over the
+    particle box of each sphere p and component c, with alpha the 8-corner volume fraction
+    (``volume_fraction_box``) and r the position relative to the centre (unwrapped). A cell whose
+    centre is farther than half its diagonal from the surface has all corners on one side, so
+    alpha is 0 or 1 there and only the cells of that band need the 8-corner rule."""
+    h3 = h * h * h
+    half_diag = 0.5 * math.sqrt(3.0) * h
+    for p in range(x.shape[0]):
+        r = radius[p]
+        r_in2 = max(r - half_diag, 0.0) ** 2
+        r_out2 = (r + half_diag) ** 2
+        size = int(math.ceil(2.0 * r / h)) + 3
+        d = np.empty((size + 1, size + 1, size + 1))
+        for comp in range(3):
+            field = fields[comp]
+            nx, nyc, nz = field.shape
+            ox, oy, oz = OFFSETS[comp, 0], OFFSETS[comp, 1], OFFSETS[comp, 2]
+            i0 = int(math.floor((x[p, 0] - r) / h - ox)) - 1
+            j0 = int(math.floor((x[p, 1] - r) / h - oy)) - 1
+            k0 = int(math.floor((x[p, 2] - r) / h - oz)) - 1
+            _corner_distances(OFFSETS[comp], x[p], r, h, i0, j0, k0, d)
+            s = 0.0
+            t0 = 0.0
+            t1 = 0.0
+            t2 = 0.0
+            for a in range(size):
+                i = (i0 + a) % nx
+                rx = (i0 + a + ox) * h - x[p, 0]
+                for b in range(size):
+                    j = j0 + b
+                    if j < 0 or j >= nyc:
+                        continue
+                    ry = (j + oy) * h - x[p, 1]
+                    rest = r_out2 - rx * rx - ry * ry
+                    if rest <= 0.0:
+                        continue
+                    # the cells of this row that can reach the sphere (one to spare each side)
+                    half = math.sqrt(rest) / h
+                    zc = x[p, 2] / h - k0 - oz
+                    c_lo = max(int(math.floor(zc - half)) - 1, 0)
+                    c_hi = min(int(math.ceil(zc + half)) + 2, size)
+                    for c in range(c_lo, c_hi):
+                        rz = (k0 + c + oz) * h - x[p, 2]
+                        q = rx * rx + ry * ry + rz * rz
+                        if q >= r_out2:
+                            continue
+                        al = 1.0 if q <= r_in2 else _corner_rule(d, a, b, c)
+                        if al == 0.0:
+                            continue
+                        k = k0 + c
+                        if k < 0 or k >= nz:
+                            k %= nz
+                        val = al * field[i, j, k]
+                        s += val
+                        if comp == 0:  # r x (e_comp val)
+                            t1 += rz * val
+                            t2 -= ry * val
+                        elif comp == 1:
+                            t0 -= rz * val
+                            t2 += rx * val
+                        else:
+                            t0 += ry * val
+                            t1 -= rx * val
+            out_lin[p, comp] += s * h3
+            out_ang[p, 0] += t0 * h3
+            out_ang[p, 1] += t1 * h3
+            out_ang[p, 2] += t2 * h3
 
 
 @nb.njit(cache=True)
@@ -521,11 +561,6 @@ class ImmersedBoundary:
         n_p = len(self.radius)
         lin = np.zeros((n_p, 3))
         ang = np.zeros((n_p, 3))
-        fields = (fluid_state.u, fluid_state.v, fluid_state.w)
-        for p in range(n_p):
-            centre = np.ascontiguousarray(x[p], dtype=float)
-            for comp in range(3):
-                lo, alpha = self.volume_fraction(centre, self.radius[p], comp)
-                inner_integrals(fields[comp], comp, alpha, lo[0], lo[1], lo[2], centre, self.h,
-                                lin[p], ang[p])
+        inner_integrals((fluid_state.u, fluid_state.v, fluid_state.w),
+                        np.ascontiguousarray(x, dtype=float), self.radius, self.h, lin, ang)
         return lin, ang
