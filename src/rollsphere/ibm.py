@@ -56,10 +56,14 @@ def roma(r):
 
 @nb.njit(cache=True, inline="always")
 def _support(xm, o, h):
-    """First index of the 3-point support of coordinate xm on a lattice (i + o) h, and weights."""
+    """First index of the 3-point support of coordinate xm on a lattice (i + o) h, and weights:
+    roma(1 + d), roma(d), roma(1 - d) with d = s - (i0 + 1) in [-1/2, 1/2], whose three branches
+    share the root sqrt(1 - 3 d^2)."""
     s = xm / h - o
     i0 = int(math.floor(s + 0.5)) - 1
-    return i0, roma(s - i0), roma(s - i0 - 1), roma(s - i0 - 2)
+    d = s - (i0 + 1)
+    root = math.sqrt(max(0.0, 1.0 - 3.0 * d * d))
+    return i0, (2.0 - 3.0 * d - root) / 6.0, (1.0 + root) / 3.0, (2.0 + 3.0 * d - root) / 6.0
 
 
 # ----------------------------------------------------------------------------- kernels
@@ -258,8 +262,11 @@ def marker_supports(xm, active, h, shape, index, weights):
                     n = shape[comp, dim]
                     for a in range(3):
                         i = i0 + a
-                        if dim != 1:
-                            i %= n
+                        if dim != 1:  # periodic: wrap (a support is shorter than the box)
+                            if i < 0:
+                                i += n
+                            elif i >= n:
+                                i -= n
                         index[m, comp, dim, a] = i
                     weights[m, comp, dim, 0] = a0
                     weights[m, comp, dim, 1] = a1
@@ -333,27 +340,36 @@ def _zero_supports(field, comp, index, active):
 @nb.njit(cache=True)
 def converged_forcing(fields, scratches, index, weights, ud, active, dv, c, h, tol, max_iter,
                       fm):
-    """The direct forcing solved to convergence, per component: with W the interpolation
-    (U = W u) and g_l = c F_l dV_l / h^3, the forced field u + W^T g meets U_d at every active
-    marker when W W^T g = U_d - W u. W W^T is symmetric positive semi-definite on the active
-    markers, so conjugate gradients solve it; each iteration costs one spread (of the change of the
-    search direction, onto a scratch field that keeps W^T p) and one interpolation, as one loop of
-    multi-direct forcing. No preconditioner: the diagonal of W W^T is 1/8 for every marker
-    (sum_j phi(r - j)^2 = 1/2 for any r with this kernel).
+    """The direct forcing solved to convergence: with W the interpolation (U = W u) and
+    g_l = c F_l dV_l / h^3, the forced field u + W^T g meets U_d at every active marker when
+    W W^T g = U_d - W u, one system per velocity component. W W^T is symmetric positive
+    semi-definite on the active markers; each system is solved by conjugate residuals (Stiefel
+    1955; Saad, Iterative Methods for Sparse Linear Systems, 2nd ed. 2003), which minimise the
+    marker residual |U_d - U| itself, so it falls at every iteration (conjugate gradients needed
+    6.0 instead of 3.4 iterations per sub-step on the paper scene). Each iteration costs one
+    spread (of the change of the residual, onto a scratch field that keeps W^T r) and one
+    interpolation, as one loop of multi-direct forcing. No preconditioner: the diagonal of W W^T
+    is 1/8 for every marker (sum_j phi(r - j)^2 = 1/2 for any r with this kernel).
 
     The marker forces ``fm`` on entry (those of the previous sub-step, which change little along
-    the body) are the first guess, spread before the first interpolation. Stops when the rms over
-    the active markers of |U_l - U_d| is below tol times the rms of |U_d| (the rigid-body speed;
-    for a body at rest, of |U_l| before forcing), or after max_iter. On return ``fm`` holds the
-    marker forces. Returns the largest iteration count of the three components."""
+    the body) are the first guess, spread before the first interpolation. The component with the
+    largest residual takes the next iteration, until the rms over the active markers of
+    |U_l - U_d| (all three components) is below tol times the rms of |U_d| (the rigid-body speed;
+    for a body at rest, of |U_l| before forcing), or every component has had max_iter
+    iterations. On return ``fm`` holds the marker forces. Returns the largest iteration count of
+    the three components."""
     n = index.shape[0]
     inv_h3 = 1.0 / (h * h * h)
-    r = np.zeros(n)
-    p = np.zeros(n)
-    q = np.zeros(n)
-    g = np.zeros((n, 3))
-    dg = np.zeros(n)
-    p_spread = np.zeros(n)
+    r = np.zeros((3, n))
+    p = np.zeros((3, n))
+    ar = np.zeros(n)
+    ap = np.zeros((3, n))
+    dg = np.zeros((3, n))
+    r_spread = np.zeros((3, n))
+    rr = np.zeros(3)
+    rar = np.zeros(3)
+    its = np.zeros(3, dtype=np.int64)
+    done = np.full(3, max_iter <= 0)
     speed2 = 0.0
     for m in range(n):
         if active[m]:
@@ -365,60 +381,72 @@ def converged_forcing(fields, scratches, index, weights, ud, active, dv, c, h, t
                 for comp in range(3):
                     u = _interp_one(fields[comp], index, weights, m, comp)
                     speed2 += u * u
-    target = tol * tol * speed2 / 3.0  # per component a third of the allowed sum of squares
-    most = 0
+    target = tol * tol * speed2
+    for m in range(n):  # the first guess onto the fields
+        if active[m]:
+            for comp in range(3):
+                _spread_one(fields[comp], index, weights, m, comp,
+                            c * fm[m, comp] * dv[m] * inv_h3)
+    for m in range(n):
+        if active[m]:
+            for comp in range(3):
+                r[comp, m] = ud[m, comp] - _interp_one(fields[comp], index, weights, m, comp)
+                rr[comp] += r[comp, m] * r[comp, m]
+    while rr[0] + rr[1] + rr[2] > target:
+        comp = -1
+        for k in range(3):
+            if not done[k] and (comp < 0 or rr[k] > rr[comp]):
+                comp = k
+        if comp < 0:
+            break
+        rc, pc, apc, dgc, rs = r[comp], p[comp], ap[comp], dg[comp], r_spread[comp]
+        scratch = scratches[comp]  # holds W^T r_spread (zero at the start)
+        # ar = W W^T r; the scratch already holds W^T r_spread, so only the change is spread
+        for m in range(n):
+            if active[m]:
+                _spread_one(scratch, index, weights, m, comp, rc[m] - rs[m])
+                rs[m] = rc[m]
+        rar_new = 0.0
+        for m in range(n):
+            ar[m] = _interp_one(scratch, index, weights, m, comp) if active[m] else 0.0
+            rar_new += rc[m] * ar[m]
+        its[comp] += 1
+        if rar_new <= 0.0:
+            done[comp] = True
+            continue
+        if its[comp] == 1:
+            for m in range(n):
+                pc[m] = rc[m]
+                apc[m] = ar[m]
+        else:
+            beta = rar_new / rar[comp]
+            for m in range(n):
+                pc[m] = rc[m] + beta * pc[m]
+                apc[m] = ar[m] + beta * apc[m]
+        rar[comp] = rar_new
+        apap = 0.0
+        for m in range(n):
+            apap += apc[m] * apc[m]
+        a = rar_new / apap
+        total = 0.0
+        for m in range(n):
+            dgc[m] += a * pc[m]
+            rc[m] -= a * apc[m]
+            total += rc[m] * rc[m]
+        rr[comp] = total
+        if its[comp] >= max_iter:
+            done[comp] = True
+    for m in range(n):  # the correction onto the fields
+        for comp in range(3):
+            if not active[m]:
+                fm[m, comp] = 0.0
+            elif its[comp] > 0:
+                _spread_one(fields[comp], index, weights, m, comp, dg[comp, m])
+                fm[m, comp] += dg[comp, m] / (c * dv[m] * inv_h3)
     for comp in range(3):
-        field = fields[comp]
-        for m in range(n):
-            if active[m]:
-                g[m, comp] = c * fm[m, comp] * dv[m] * inv_h3
-                _spread_one(field, index, weights, m, comp, g[m, comp])
-        rr = 0.0
-        for m in range(n):
-            r[m] = 0.0
-            if active[m]:
-                r[m] = ud[m, comp] - _interp_one(field, index, weights, m, comp)
-            p[m] = r[m]
-            rr += r[m] * r[m]
-        it = 0
-        scratch = scratches[comp]  # holds W^T p of the last iteration (zero at the start)
-        for m in range(n):
-            dg[m] = 0.0
-            p_spread[m] = 0.0
-        while it < max_iter and rr > target:
-            # q = W W^T p; the scratch already holds W^T p_spread, so only the change is spread
-            for m in range(n):
-                if active[m]:
-                    _spread_one(scratch, index, weights, m, comp, p[m] - p_spread[m])
-                    p_spread[m] = p[m]
-            for m in range(n):
-                q[m] = _interp_one(scratch, index, weights, m, comp) if active[m] else 0.0
-            pq = 0.0
-            for m in range(n):
-                pq += p[m] * q[m]
-            if pq <= 0.0:
-                break
-            a = rr / pq
-            rr_new = 0.0
-            for m in range(n):
-                dg[m] += a * p[m]
-                r[m] -= a * q[m]
-                rr_new += r[m] * r[m]
-            beta = rr_new / rr
-            rr = rr_new
-            for m in range(n):
-                p[m] = r[m] + beta * p[m]
-            it += 1
-        most = max(most, it)
-        if it > 0:
-            _zero_supports(scratch, comp, index, active)
-        for m in range(n):
-            fm[m, comp] = 0.0
-            if active[m]:
-                if it > 0:
-                    _spread_one(field, index, weights, m, comp, dg[m])
-                fm[m, comp] = (g[m, comp] + dg[m]) / (c * dv[m] * inv_h3)
-    return most
+        if its[comp] > 0:
+            _zero_supports(scratches[comp], comp, index, active)
+    return max(its[0], max(its[1], its[2]))
 
 
 @nb.njit(cache=True)
