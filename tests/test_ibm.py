@@ -190,3 +190,44 @@ def test_auto_forcing_follows_the_density_ratio(ratio, expected):
     assert resolve(raw)["ibm"]["forcing"] == expected
     raw["ibm"] = {"forcing": "loops"}
     assert resolve(raw)["ibm"]["forcing"] == "loops"
+
+
+def test_marker_retraction_moves_markers_and_torque_arms():
+    """ibm.marker_retraction = r_d: the markers sit at R - r_d h from the centre [Breugem 2012],
+    N_L dV_l tiles the shell of that sphere, U_d and the torque use the marker positions, and the
+    spread force still equals minus the force on the particle."""
+    rd = 0.3
+    sim = Simulation(sphere_scene(1.0, ibm={"forcing": "cg", "marker_retraction": rd}))
+    b, p, h = sim.ibm, sim.particles, sim.grid.dx
+    r_m = p.radius[0] - rd * h
+    p.omega[0] = [0.0, 0.0, 2.0]
+    b.place(p.x, p.u, p.omega)
+    dist = np.linalg.norm(b.xm - p.x[0], axis=1)
+    assert np.abs(dist - r_m).max() < 1e-14
+    n = b.n_markers
+    assert n == ibm.marker_count(r_m, h)
+    shell = 4 * math.pi / 3 * ((r_m + h / 2) ** 3 - (r_m - h / 2) ** 3)
+    assert abs(b.dv.sum() - shell) < 1e-13 * shell
+    # U_d = omega x (X - x_p): speed omega r_m sin(theta) about the z axis
+    rel = b.xm - p.x[0]
+    assert np.abs(b.ud[:, 0] + 2.0 * rel[:, 1]).max() < 1e-14
+    # a force F e_x on one marker acts on the arm r_m n_l
+    b.fm[...] = 0.0
+    b.fm[0, 0] = 1.0
+    b.reset()
+    ibm.add_particle_force(b.owner, b.unit, b.marker_radius, b.fm, b.dv, b.active, 1.0,
+                           b.f_ibm_particle, b.t_ibm_particle)
+    arm = r_m * b.unit[0]
+    assert np.allclose(b.t_ibm_particle[0], np.cross(arm, [b.dv[0], 0, 0]), atol=1e-15)
+    # momentum consistency with the retracted shell
+    star = sim.fluid.star
+    for arr in (star.u, star.v, star.w):
+        arr[...] = 0.0
+    b.reset()
+    before = [a.sum() for a in (star.u, star.v, star.w)]
+    b.force_converged(0, 0.01, star, ALPHA[0], 1e-6, 500)
+    c = 2 * ALPHA[0] * 0.01
+    spread = np.array([a.sum() - s0 for a, s0 in zip((star.u, star.v, star.w), before)])
+    spread *= sim.grid.cell_volume * sim.fluid.rho / c
+    assert np.abs(spread + b.f_ibm_particle[0]).max() < 1e-12 * np.abs(b.f_ibm_particle).max()
+    assert b.marker_error(star) < 1e-6 * 2.0 * r_m

@@ -194,13 +194,15 @@ def inner_integrals(fields, x, radius, h, out_lin, out_ang):
 
 
 @nb.njit(cache=True)
-def place_markers(owner, unit, radius, x, u, omega, ly, lx, lz, h, partners, xm, ud, active):
-    """Marker positions X = x_p + R_p n_l, desired velocities U_d = u_p + omega_p x (X - x_p) and the
-    active flags (wall clearance 1.5 h; partner clearance R_q + 3 h when ``partners``)."""
+def place_markers(owner, unit, marker_radius, radius, x, u, omega, ly, lx, lz, h, partners, xm, ud,
+                  active):
+    """Marker positions X = x_p + r_p n_l (r_p the marker-sphere radius, R_p less the retraction),
+    desired velocities U_d = u_p + omega_p x (X - x_p) and the active flags (wall clearance 1.5 h;
+    partner clearance R_q + 3 h when ``partners``)."""
     n_p = x.shape[0]
     for m in range(owner.shape[0]):
         p = owner[m]
-        r = radius[p]
+        r = marker_radius[p]
         rx, ry, rz = r * unit[m, 0], r * unit[m, 1], r * unit[m, 2]
         xm[m, 0] = x[p, 0] + rx
         xm[m, 1] = x[p, 1] + ry
@@ -489,16 +491,18 @@ class ImmersedBoundary:
     -rho_f sum_l F_l dV_l (and its torque) to ``f_ibm_particle``.
     """
 
-    def __init__(self, grid, radius, rho_f):
+    def __init__(self, grid, radius, rho_f, retraction: float = 0.0):
         if not grid.is_cubic:
             raise ValueError("the immersed boundary needs equal grid spacing in x, y, z")
         self.grid = grid
         self.h = grid.dx
         self.rho_f = rho_f
         self.radius = np.asarray(radius, dtype=float)
+        # the markers sit on a sphere retracted by ``retraction`` h [B12] (0: on the surface)
+        self.marker_radius = self.radius - retraction * self.h
         n_p = len(self.radius)
         owners, units, dvs = [], [], []
-        for p, r in enumerate(self.radius):
+        for p, r in enumerate(self.marker_radius):
             n = marker_count(r, self.h)
             owners.append(np.full(n, p, dtype=np.int64))
             units.append(fibonacci_sphere(n))
@@ -526,8 +530,8 @@ class ImmersedBoundary:
 
     def place(self, x, u, omega):
         g = self.grid
-        place_markers(self.owner, self.unit, self.radius, x, u, omega, g.ly, g.lx, g.lz, self.h,
-                      self.partners, self.xm, self.ud, self.active)
+        place_markers(self.owner, self.unit, self.marker_radius, self.radius, x, u, omega, g.ly,
+                      g.lx, g.lz, self.h, self.partners, self.xm, self.ud, self.active)
         marker_supports(self.xm, self.active, self.h, self.shapes, self.index, self.weights)
 
     def reset(self):
@@ -539,7 +543,7 @@ class ImmersedBoundary:
         c = 2.0 * alpha * dt
         forcing_loop((star.u, star.v, star.w), self.index, self.weights, self.ud, self.active,
                      self.dv, c, self.h, self.fm)
-        add_particle_force(self.owner, self.unit, self.radius, self.fm, self.dv, self.active,
+        add_particle_force(self.owner, self.unit, self.marker_radius, self.fm, self.dv, self.active,
                            -self.rho_f, self.f_ibm_particle, self.t_ibm_particle)
         if self.ledger is not None:
             self.ledger.ibm_force(self, k, dt, c)
@@ -553,7 +557,7 @@ class ImmersedBoundary:
             self._scratch = (g.zeros(), g.zeros_v(), g.zeros())
         it = converged_forcing((star.u, star.v, star.w), self._scratch, self.index, self.weights,
                                self.ud, self.active, self.dv, c, self.h, tol, max_iter, self.fm)
-        add_particle_force(self.owner, self.unit, self.radius, self.fm, self.dv, self.active,
+        add_particle_force(self.owner, self.unit, self.marker_radius, self.fm, self.dv, self.active,
                            -self.rho_f, self.f_ibm_particle, self.t_ibm_particle)
         if self.ledger is not None:
             self.ledger.ibm_force(self, k, dt, c)

@@ -187,7 +187,7 @@ properties:
         maximum: 50
         default: 2
       forcing:
-        description: "cg: the marker system solved by conjugate gradients on u~ to cg_tolerance (forcing_loops and loop_stage then unused); loops: multi-direct forcing with forcing_loops extra loops [U05]; auto: cg if every free particle has rho_p/rho_f >= 1.5, else loops"
+        description: "cg: the marker system solved to cg_tolerance on u~ by a Krylov method (conjugate residuals; forcing_loops and loop_stage then unused); loops: multi-direct forcing with forcing_loops extra loops [U05]; auto: cg if every free particle has rho_p/rho_f >= 1.5, else loops"
         enum: [auto, cg, loops]
         default: auto
       cg_tolerance:
@@ -204,6 +204,12 @@ properties:
       inner_fluid:
         enum: [integrated, rigid]
         default: integrated
+      marker_retraction:
+        description: "markers on a sphere of radius R_p - marker_retraction h instead of on the surface (Breugem, J. Comput. Phys. 231, 2012, retracts by 0.3 h): the forcing band of the kernel makes the sphere look larger by a fraction of h; 0 (METHODS 4) keeps them on the surface"
+        type: number
+        minimum: 0
+        maximum: 0.5
+        default: 0.0
   collisions:
     type: object
     additionalProperties: false

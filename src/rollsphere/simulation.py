@@ -89,7 +89,7 @@ class Simulation:
         before = ib["loop_stage"] == "predictor"
         self.loops_before = self.forcing_loops if before else 0
         self.loops_after = 0 if before else self.forcing_loops
-        # or the marker system solved by conjugate gradients on u~ (tolerance, iterations)
+        # or the marker system solved by conjugate residuals on u~ (tolerance, iterations)
         self.cg = ((ib["cg_tolerance"], ib["cg_max_iterations"])
                    if ib["forcing"] == "cg" and scene["particles"] else None)
         if self.cg:
@@ -102,7 +102,8 @@ class Simulation:
             d = scene["domain"]
             self.particles = Particles(scene["particles"], fl["density"], scene["gravity"],
                                        d["lx"], d["lz"])
-            self.ibm = ImmersedBoundary(self.grid, self.particles.radius, fl["density"])
+            self.ibm = ImmersedBoundary(self.grid, self.particles.radius, fl["density"],
+                                        ib["marker_retraction"])
             lin, ang = self.ibm.inner_integrals(self.fluid.state, self.particles.x)
             self.particles.inner_lin[...] = lin
             self.particles.inner_ang[...] = ang
