@@ -81,6 +81,8 @@ def scene_step(scene_path: str, threads: int, steps: int, batches: int, override
     extra = [f"markers: {sim.ibm.n_markers if sim.ibm else 0}",
              f"fluid_only_step_s_median: {med_ref:.5f}",
              f"ratio_batches: {' '.join(f'{r:.3f}' for r in ratios)}",
+             # the fastest batch of each is the least disturbed by other work on the machine
+             f"ratio_of_fastest_batches: {min(per_step) / min(per_step_ref):.3f}",
              f"ratio_to_fluid_step: {statistics.median(ratios):.3f}"]
     report(f"scene-step {scene['name']}", sim.grid.cells, threads, warm, per_step, extra)
 
