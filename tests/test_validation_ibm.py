@@ -163,7 +163,7 @@ def test_settling_sphere_short_box_between_hasimoto_and_schiller_naumann():
     [H59] (a lower bound: at Re_t = 5 the Oseen screening weakens the images) and the unbounded
     Schiller-Naumann value [SN33] + 5 %. The domain effect at 4 D_p is about -19 % (measured with
     4, 6 and 8 D_p boxes, docs/validation_ibm.md)."""
-    s = scene("settling_sphere", "grid.cells_per_diameter=8", "domain.size_in_diameters=[4,4,4]",
+    s = scene("settling_sphere_periodic", "grid.cells_per_diameter=8", "domain.size_in_diameters=[4,4,4]",
               "particles.0.position_in_diameters=[2,2,2]", "time.t_end=45")
     sim = Simulation(s)
     p = sim.particles
@@ -182,6 +182,31 @@ def test_settling_sphere_short_box_between_hasimoto_and_schiller_naumann():
     assert hasimoto * u_sn < slip < 1.05 * u_sn, (slip, u_sn, hasimoto)
     assert abs(p.u[0, 1]) + abs(p.u[0, 2]) < 1e-3 * u_sn  # settles straight
     assert np.abs(p.omega[0]).max() * d / u_sn < 1e-3
+
+
+def test_settling_sphere_tall_box_short():
+    """The tall-box scene at 8 cells per diameter in a 4 D_p periodic cell (the long scene: 16 and
+    6 D_p), from rest to terminal: it settles straight down, slower than the unbounded sphere of
+    [SN33] (each cell's return flow hinders it, and at 8 cells per diameter the direct forcing
+    makes the drag too large), but by less than 40 % (measured: 0.742, of which the box accounts
+    for 0.83 and the resolution for 0.89, docs/validation_ibm.md)."""
+    s = scene("settling_sphere", "grid.cells_per_diameter=8", "domain.size_in_diameters=[4,14,4]",
+              "particles.0.position_in_diameters=[2,11,2]", "time.t_end=9")
+    sim = Simulation(s)
+    p = sim.particles
+    d, nu = p.diameter[0], s["fluid"]["viscosity"]
+    u_sn = schiller_naumann_velocity(abs(s["gravity"][1]), p.density[0] / s["fluid"]["density"], d,
+                                     nu)
+    advance(sim, t_end=8.0)
+    before = -p.u[0, 1]
+    advance(sim, t_end=9.0)
+    u = -p.u[0, 1]
+    print(f"settling 8 cpd, 4 D_p cell: Re_SN = {u_sn * d / nu:.3f}, U/U_SN = {u / u_sn:.4f}")
+    assert abs(u - before) < 0.002 * u_sn                  # terminal
+    assert 0.6 * u_sn < u < u_sn, (u, u_sn)
+    assert abs(p.u[0, 0]) + abs(p.u[0, 2]) < 1e-3 * u_sn  # settles straight
+    assert np.abs(p.omega[0]).max() * d / u_sn < 1e-3
+    assert p.x[0, 1] - p.radius[0] > 2.0 * d               # still far from the wall
 
 
 # ----------------------------------------------------------------------------- case 3: density ratio

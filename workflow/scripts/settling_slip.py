@@ -1,6 +1,6 @@
 """Slip velocity of a settling-sphere run (docs/validation_ibm.md, case 2), from its run.h5:
 
-    rollsphere run config/scenes/validation/settling_sphere.yaml --out runs/settle16 --quiet
+    rollsphere run config/scenes/validation/settling_sphere_periodic.yaml --out runs/settle16 --quiet
     python workflow/scripts/settling_slip.py runs/settle16
 
 prints U_slip = <u_f> - u_p (the x velocity averaged over the fluid outside the particle, minus the
