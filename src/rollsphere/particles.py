@@ -18,9 +18,10 @@ from __future__ import annotations
 
 import math
 
+import numba as nb
 import numpy as np
 
-from .grid import wrap_positions
+from .grid import wrap, wrap_positions
 
 FREE, FIXED, PRESCRIBED = 0, 1, 2
 MOTION_CODES = {"free": FREE, "fixed": FIXED, "prescribed": PRESCRIBED}
@@ -53,7 +54,9 @@ class Particles:
         self.omega = np.array([p["angular_velocity"] for p in specs], dtype=float).reshape(n, 3)
         self.gravity = np.asarray(gravity, dtype=float)
         # forces of the last sub-step (what the update used) and the inner-fluid integrals
-        self.forces = {name: np.zeros((n, 3)) for name in FORCE_NAMES}
+        # one block, so that a caller can accumulate them all in one operation; the dict holds views
+        self.force_block = np.zeros((len(FORCE_NAMES), n, 3))
+        self.forces = {name: self.force_block[i] for i, name in enumerate(FORCE_NAMES)}
         self.forces["force_gravity"][...] = ((self.density - self.rho_f) * self.volume)[:, None] \
             * self.gravity[None, :]
         self.inner_lin = np.zeros((n, 3))
@@ -81,23 +84,16 @@ class Particles:
         model and returns the time-averaged collision force and torque; without it the update is the
         exact one for constant forces.
         """
-        rho = self.rho_f
         fz = self.forces
-        fz["force_ibm"][...] = f_ibm
-        fz["torque_ibm"][...] = t_ibm
-        f_h, t_h = f_ibm, t_ibm
-        if inner_fluid == "integrated":
-            fz["force_inner"][...] = rho * (inner_lin - self.inner_lin) / span
-            fz["torque_inner"][...] = rho * (inner_ang - self.inner_ang) / span
-            f_h, t_h = f_ibm + fz["force_inner"], t_ibm + fz["torque_inner"]
-            mass, inertia = self.mass, self.inertia
-        else:
-            mass, inertia = self.mass_rigid, self.inertia_rigid
-        self.inner_lin[...] = inner_lin
-        self.inner_ang[...] = inner_ang
-        on = ~self.fluid_off[:, None]
-        f_ext = np.where(on, f_h, 0.0) + fz["force_gravity"]
-        t_ext = np.where(on, t_h, 0.0)
+        integrated = inner_fluid == "integrated"
+        f_ext = np.empty((self.n, 3))
+        t_ext = np.empty((self.n, 3))
+        _hydro_forces(span, self.rho_f, f_ibm, t_ibm, inner_lin, inner_ang, self.inner_lin,
+                      self.inner_ang, integrated, self.fluid_off, fz["force_gravity"],
+                      fz["force_ibm"], fz["torque_ibm"], fz["force_inner"], fz["torque_inner"],
+                      f_ext, t_ext)
+        mass, inertia = (self.mass, self.inertia) if integrated else (self.mass_rigid,
+                                                                      self.inertia_rigid)
         u0, om0 = self.u.copy(), self.omega.copy()
         if collide is not None:
             f_c, t_c = collide(span, f_ext, t_ext, mass, inertia)
@@ -109,16 +105,59 @@ class Particles:
             self.u[free] += du[free]
             self.omega[free] += (span * t_ext / inertia[:, None])[free]
             self.x[free] += 0.5 * span * (u0[free] + self.u[free])
-        prescribed = self.motion == PRESCRIBED
-        self.x[prescribed] += span * self.u[prescribed]
-        self.wrap()
-        fz["force_collision"][...] = f_c
-        fz["torque_collision"][...] = t_c
-        if inner_fluid == "rigid":
-            fz["force_inner"][...] = rho * self.volume[:, None] * (self.u - u0) / span
-            fz["torque_inner"][...] = (rho / self.density * self.inertia)[:, None] * (self.omega - om0) / span
-        fz["force_hydro"][...] = np.where(on, fz["force_ibm"] + fz["force_inner"], 0.0)
-        fz["torque_hydro"][...] = np.where(on, fz["torque_ibm"] + fz["torque_inner"], 0.0)
+        _finish_update(span, self.rho_f, integrated, self.motion == PRESCRIBED, self.fluid_off,
+                       self.volume, self.rho_f / self.density * self.inertia, self.x, self.u, self.omega, u0,
+                       om0, f_c, t_c, self.lx, self.lz, fz["force_collision"],
+                       fz["torque_collision"], fz["force_ibm"], fz["torque_ibm"],
+                       fz["force_inner"], fz["torque_inner"], fz["force_hydro"],
+                       fz["torque_hydro"])
 
     def wrap(self):
         wrap_positions(self.x, self.lx, self.lz)
+
+
+@nb.njit(cache=True)
+def _hydro_forces(span, rho, f_ibm, t_ibm, inner_lin, inner_ang, prev_lin, prev_ang, integrated,
+                  fluid_off, f_grav, out_f_ibm, out_t_ibm, f_inner, t_inner, f_ext, t_ext):
+    """F_IBM, and with the integrated inner fluid F_r = rho_f (I_u^k - I_u^{k-1}) / span (Eq. 2,
+    torques Eq. 3), into the force records; the integrals kept for the next sub-step; the external
+    force F_h + F_g and torque T_h of the update (F_h, T_h = 0 while the fluid forces are off)."""
+    for p in range(f_ibm.shape[0]):
+        on = not fluid_off[p]
+        for d in range(3):
+            out_f_ibm[p, d] = f_ibm[p, d]
+            out_t_ibm[p, d] = t_ibm[p, d]
+            fh, th = f_ibm[p, d], t_ibm[p, d]
+            if integrated:
+                f_inner[p, d] = rho * (inner_lin[p, d] - prev_lin[p, d]) / span
+                t_inner[p, d] = rho * (inner_ang[p, d] - prev_ang[p, d]) / span
+                fh += f_inner[p, d]
+                th += t_inner[p, d]
+            prev_lin[p, d] = inner_lin[p, d]
+            prev_ang[p, d] = inner_ang[p, d]
+            f_ext[p, d] = (fh if on else 0.0) + f_grav[p, d]
+            t_ext[p, d] = th if on else 0.0
+
+
+@nb.njit(cache=True)
+def _finish_update(span, rho, integrated, prescribed, fluid_off, volume, inner_inertia, x, u,
+                   omega, u0, om0, f_c, t_c, lx, lz, f_coll, t_coll, f_ibm, t_ibm, f_inner, t_inner,
+                   f_hydro, t_hydro):
+    """After the particle step: prescribed particles move with their velocity, x and z wrap; the
+    collision force records; with the rigid inner fluid F_r = rho_f V_p du_p/dt (and
+    inner_inertia domega_p/dt, inner_inertia = rho_f I_p/rho_p) from the step; F_h = F_IBM + F_r (0 while the fluid forces are
+    off)."""
+    for p in range(x.shape[0]):
+        on = not fluid_off[p]
+        for d in range(3):
+            if prescribed[p]:
+                x[p, d] += span * u[p, d]
+            f_coll[p, d] = f_c[p, d]
+            t_coll[p, d] = t_c[p, d]
+            if not integrated:
+                f_inner[p, d] = rho * volume[p] * (u[p, d] - u0[p, d]) / span
+                t_inner[p, d] = inner_inertia[p] * (omega[p, d] - om0[p, d]) / span
+            f_hydro[p, d] = f_ibm[p, d] + f_inner[p, d] if on else 0.0
+            t_hydro[p, d] = t_ibm[p, d] + t_inner[p, d] if on else 0.0
+        x[p, 0] = wrap(x[p, 0], lx)
+        x[p, 2] = wrap(x[p, 2], lz)

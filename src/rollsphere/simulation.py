@@ -109,7 +109,8 @@ class Simulation:
             self.particles.inner_ang[...] = ang
             self.collisions = self.make_collision_model()
             # forces of the last step, averaged with the RK3 weights (history and summary)
-            self._step_forces = {name: np.zeros((self.particles.n, 3)) for name in FORCE_NAMES}
+            self._step_force_block = np.zeros_like(self.particles.force_block)
+            self._step_forces = {name: self._step_force_block[i] for i, name in enumerate(FORCE_NAMES)}
             self.record_history()
         self.ledger = None
         if scene["budgets"]["enabled"]:
@@ -225,8 +226,7 @@ class Simulation:
     def step(self, dt: float):
         fluid, ibm, parts = self.fluid, self.ibm, self.particles
         if parts is not None:
-            for arr in self._step_forces.values():
-                arr[...] = 0.0
+            self._step_force_block[...] = 0.0
         if self.ledger is not None:
             self.ledger.begin_step()
         for k in range(3):
@@ -277,8 +277,7 @@ class Simulation:
             collide = self.collide_function(k, dt)
         parts.update(span, ibm.f_ibm_particle, ibm.t_ibm_particle, lin, ang, self.inner_fluid,
                      collide)
-        for name, arr in parts.forces.items():
-            self._step_forces[name] += (span / dt) * arr
+        self._step_force_block += (span / dt) * parts.force_block
         if self.ledger is not None:
             self.ledger.particle_forces(parts, span)
 
