@@ -347,11 +347,11 @@ def converged_forcing(fields, scratches, index, weights, ud, active, dv, c, h, t
     W W^T g = U_d - W u, one system per velocity component. W W^T is symmetric positive
     semi-definite on the active markers; each system is solved by conjugate residuals (Stiefel
     1955; Saad, Iterative Methods for Sparse Linear Systems, 2nd ed. 2003), which minimise the
-    marker residual |U_d - U| itself, so it falls at every iteration (conjugate gradients needed
-    6.0 instead of 3.4 iterations per sub-step on the paper scene). Each iteration costs one
-    spread (of the change of the residual, onto a scratch field that keeps W^T r) and one
-    interpolation, as one loop of multi-direct forcing. No preconditioner: the diagonal of W W^T
-    is 1/8 for every marker (sum_j phi(r - j)^2 = 1/2 for any r with this kernel).
+    marker residual |U_d - U| itself, so it falls at every iteration (on the paper scene 2.8
+    iterations per sub-step, against 6.3 with conjugate gradients per component). Each iteration
+    costs one spread (of the change of the residual, onto a scratch field that keeps W^T r) and
+    one interpolation, as one loop of multi-direct forcing. No preconditioner: the diagonal of
+    W W^T is 1/8 for every marker (sum_j phi(r - j)^2 = 1/2 for any r with this kernel).
 
     The marker forces ``fm`` on entry (those of the previous sub-step, which change little along
     the body) are the first guess, spread before the first interpolation. The component with the
