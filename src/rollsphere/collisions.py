@@ -709,7 +709,8 @@ def _forces(t, dt, x, u, omega, radius, mass, free, u_crit, k_grav, rho, lx, ly,
 def _integrate(t, dt, span, n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, moving, radius, mass,
                free, u_crit, k_grav, rho, lx, ly, lz, wall_vel, prm, rec_f, rec_i, reach):
     """The sub-step loop of :func:`integrate` (Heun, springs, wrap; ``moving`` the particles it
-    advances, ``free`` the model's); returns x, u, omega, the accumulated sum(delta (F_c0 + F_c1)/2) of force, torque, normal, tangential and lubrication
+    advances, ``free`` the model's); returns x, u, omega, the accumulated
+    sum(delta (F_c0 + F_c1)/2) of the force, the torque and the normal, tangential and lubrication
     parts, and the records."""
     n = x.shape[0]
     delta = span / n_sub
@@ -831,7 +832,7 @@ class CollisionModel:
         return F, T, {"normal": Fn, "tangential": Ft, "lubrication": Fl}
 
     def _kernel_args(self):
-        """The model's constants and records in the order of ``_forces`` after (t, dt, x, u, omega)."""
+        """The model's constants and records, in ``_forces``'s order after t, dt, x, u, omega."""
         return (self.radius, self.mass, self.free, self._u_crit, self._k_grav, self._rho, self.lx,
                 self.ly, self.lz, self.wall_velocity, self._prm, self.rec_f, self.rec_i,
                 self._reach)

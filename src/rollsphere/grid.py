@@ -33,14 +33,6 @@ def wrap(a, length):
     return b
 
 
-@nb.njit(cache=True)
-def wrap_positions(x, lx, lz):
-    """x[:, 0] and x[:, 2] into [0, lx) and [0, lz), in place."""
-    for i in range(x.shape[0]):
-        x[i, 0] = wrap(x[i, 0], lx)
-        x[i, 2] = wrap(x[i, 2], lz)
-
-
 @dataclass(frozen=True)
 class Grid:
     nx: int

@@ -21,7 +21,7 @@ import math
 import numba as nb
 import numpy as np
 
-from .grid import wrap, wrap_positions
+from .grid import wrap
 
 FREE, FIXED, PRESCRIBED = 0, 1, 2
 MOTION_CODES = {"free": FREE, "fixed": FIXED, "prescribed": PRESCRIBED}
@@ -106,14 +106,11 @@ class Particles:
             self.omega[free] += (span * t_ext / inertia[:, None])[free]
             self.x[free] += 0.5 * span * (u0[free] + self.u[free])
         _finish_update(span, self.rho_f, integrated, self.motion == PRESCRIBED, self.fluid_off,
-                       self.volume, self.rho_f / self.density * self.inertia, self.x, self.u, self.omega, u0,
-                       om0, f_c, t_c, self.lx, self.lz, fz["force_collision"],
+                       self.volume, self.rho_f / self.density * self.inertia, self.x, self.u,
+                       self.omega, u0, om0, f_c, t_c, self.lx, self.lz, fz["force_collision"],
                        fz["torque_collision"], fz["force_ibm"], fz["torque_ibm"],
                        fz["force_inner"], fz["torque_inner"], fz["force_hydro"],
                        fz["torque_hydro"])
-
-    def wrap(self):
-        wrap_positions(self.x, self.lx, self.lz)
 
 
 @nb.njit(cache=True)
@@ -144,9 +141,9 @@ def _finish_update(span, rho, integrated, prescribed, fluid_off, volume, inner_i
                    omega, u0, om0, f_c, t_c, lx, lz, f_coll, t_coll, f_ibm, t_ibm, f_inner, t_inner,
                    f_hydro, t_hydro):
     """After the particle step: prescribed particles move with their velocity, x and z wrap; the
-    collision force records; with the rigid inner fluid F_r = rho_f V_p du_p/dt (and
-    inner_inertia domega_p/dt, inner_inertia = rho_f I_p/rho_p) from the step; F_h = F_IBM + F_r (0 while the fluid forces are
-    off)."""
+    collision force records; with the rigid inner fluid F_r = rho_f V_p du_p/dt and the torque
+    inner_inertia domega_p/dt (inner_inertia = rho_f I_p/rho_p) from the step; F_h = F_IBM + F_r
+    (0 while the fluid forces are off)."""
     for p in range(x.shape[0]):
         on = not fluid_off[p]
         for d in range(3):
