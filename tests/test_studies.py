@@ -123,6 +123,9 @@ def test_summary_paths_and_measured_values():
     assert studies.measured_value(s, "terminal velocity") is None
     q = studies.run_quantities(s, ["u_p", "F_hx"])
     assert q["u_p"] == 0.5 and math.isnan(q["F_hx"])
+    # a top-level name that holds a dot (a run.h5 measure merged into the summary)
+    assert studies.measured_value(dict(s, **{"e_0.1D": 0.38}), "e_0.1D") == 0.38
+    assert studies.measured_value(dict(s, **{"e_0.1D": 0.38}), "-e_0.1D / 2") == -0.19
 
 
 def test_validation_rows():

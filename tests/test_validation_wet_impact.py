@@ -50,6 +50,7 @@ try:
 except ImportError:  # a bare checkout without the installed package
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
+from rollsphere.measures import crossing as _crossing  # noqa: E402
 from rollsphere.scene import read_scene_file, resolve  # noqa: E402
 from rollsphere.simulation import Simulation  # noqa: E402
 
@@ -67,16 +68,6 @@ def load(name: str, cells_per_diameter: float | None = None) -> dict:
     if cells_per_diameter is not None:
         raw["grid"] = {"cells_per_diameter": cells_per_diameter}
     return resolve(raw)
-
-
-def _crossing(t, gap, v, level, rising):
-    """(time, |v|) where the gap first crosses ``level`` (upwards if ``rising``), linearly interpolated."""
-    for i in range(1, len(gap)):
-        a, b = gap[i - 1], gap[i]
-        if (rising and a < level <= b) or (not rising and a > level >= b):
-            w = (a - level) / (a - b)
-            return t[i - 1] + w * (t[i] - t[i - 1]), abs(v[i - 1] + w * (v[i] - v[i - 1]))
-    return None, None
 
 
 def measure(scene: dict, wall_limit: float = 300.0) -> dict:

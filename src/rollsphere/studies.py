@@ -126,6 +126,9 @@ def _term(summary, text):
         return None if v is None else sign * abs(v)
     if _NUMBER.match(text):
         return sign * float(text)
+    exact = summary.get(text)  # a top-level name that holds a dot itself ("e_0.1D")
+    if isinstance(exact, (int, float)) and not isinstance(exact, bool):
+        return sign * float(exact)
     if text in QUANTITIES:
         text = QUANTITIES[text][0]
     path = re.sub(r"\[\s*(-?\d+)\s*\]", r".\1", text)

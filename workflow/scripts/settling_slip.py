@@ -13,10 +13,8 @@ from pathlib import Path
 import numpy as np
 
 from rollsphere.exact import schiller_naumann_velocity
-from rollsphere.fluid import FluidState
-from rollsphere.ibm import ImmersedBoundary
 from rollsphere.io import read_run
-from rollsphere.simulation import build_grid
+from rollsphere.measures import slip_velocity
 
 
 def main():
@@ -24,20 +22,15 @@ def main():
     ap.add_argument("run_dir")
     run = read_run(Path(ap.parse_args().run_dir) / "run.h5")
     sc = run["scene"]
-    grid = build_grid(sc)
-    state = FluidState(grid)
-    for name in ("u", "v", "w"):
-        getattr(state, name)[...] = run["fields"][name]
     p = run["particles"]
-    x = np.asarray(p["position"][-1], dtype=float)
     u_p = float(p["velocity"][-1][0, 0])
     d = float(p["attrs"]["diameter"][0])
     rho_f = sc["fluid"]["density"]
-    u_f = ImmersedBoundary(grid, [d / 2], rho_f).outer_mean_u(state, x)
+    slip = slip_velocity(run)
     ratio = float(p["attrs"]["density"][0]) / rho_f
     u_sn = schiller_naumann_velocity(float(np.linalg.norm(sc["gravity"])), ratio, d,
                                      sc["fluid"]["viscosity"] / rho_f)
-    print(f"t = {run['time']:.6g}: U_slip / U_SN = {(u_f - u_p) / u_sn:.4f}, "
+    print(f"t = {run['time']:.6g}: U_slip / U_SN = {slip / u_sn:.4f}, "
           f"-u_p / U_SN = {-u_p / u_sn:.4f} (U_SN = {u_sn:.6f}, forcing {sc['ibm']['forcing']})")
 
 

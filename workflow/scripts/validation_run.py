@@ -1,5 +1,6 @@
 """One validation scene through `rollsphere run`; outcome.json records the exit status (0, or 3
-for a blow-up, which some validation scenes test for), the blow-up message and the summary."""
+for a blow-up, which some validation scenes test for), the blow-up message, the summary and the
+quantities measured from run.h5 (rollsphere.measures: wall impact, slip velocity)."""
 import json
 import os
 import subprocess
@@ -7,6 +8,8 @@ import sys
 
 sys.path.insert(0, snakemake.scriptdir)  # noqa: F821
 from _common import write_text  # noqa: E402
+
+from rollsphere import measures  # noqa: E402
 
 sm = snakemake  # noqa: F821
 out_dir = os.path.dirname(sm.output.outcome)
@@ -24,12 +27,14 @@ if res.returncode not in (0, 3):  # bad input or a crash: not a validation resul
              f"{res.stderr.strip().splitlines()[-1] if res.stderr.strip() else ''}")
 summary_path = os.path.join(out_dir, "summary.json")
 summary = None
+measured = {}
 if res.returncode == 0:
     with open(summary_path) as fh:
         summary = json.load(fh)
+    measured = measures.run_measures(out_dir)  # from run.h5: impact and slip quantities
 lines = res.stderr.strip().splitlines()
 outcome = {"scene": sm.wildcards.name, "exit_status": res.returncode,
            "blow_up": int(res.returncode == 3),
            "message": lines[-1] if res.returncode == 3 and lines else "",
-           "summary": summary}
+           "summary": summary, "measures": measured}
 write_text(sm.output.outcome, json.dumps(outcome, indent=2))

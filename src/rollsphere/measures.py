@@ -1,0 +1,104 @@
+"""Quantities measured from a finished run (its run.h5), for the validation table: the impact of
+particle 0 on the bottom wall (docs/validation_wet_impact.md) and the slip velocity of a sphere
+settling along x in a periodic box (docs/validation_ibm.md, case 2).
+
+Wall impact, from the particle history (``output.history_every: 1`` resolves it), with the gap
+y_p - R_p to the bottom wall, t_ref = sqrt(D_p/|g|) and t_c the time the gap first closes:
+
+* ``e_0.1D``: the upward speed where the gap rises through 0.1 D_p over the downward speed where it
+  fell through it (0 when it does not rise that far): what a camera that does not resolve the
+  lubrication film measures;
+* ``rebound_height_over_D``: the largest gap after t_c up to the first rebound peak, / D_p;
+  ``peak_time_over_tref``: (time of that peak - t_c) / t_ref (NaN without a peak);
+* ``gap_over_D_at_0.5tref``, ``gap_over_D_at_1tref``: the gap at t_c + 0.5 and 1 t_ref, / D_p.
+
+The tests (tests/test_validation_wet_impact.py) measure the same on every step of a run that stops
+after the peak (t_c there is the step at which the contact record starts, so peak times differ by
+up to a step). ``e_contact`` = u_out/u_in needs the approach speed the contact record freezes
+inside a collision sub-step, which the history does not hold: it is left to the tests.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+
+def crossing(t, gap, v, level, rising):
+    """(time, |v|) where ``gap`` first crosses ``level`` (upwards if ``rising``), linearly
+    interpolated; (None, None) if it does not."""
+    for i in range(1, len(gap)):
+        a, b = gap[i - 1], gap[i]
+        if (rising and a < level <= b) or (not rising and a > level >= b):
+            w = (a - level) / (a - b)
+            return t[i - 1] + w * (t[i] - t[i - 1]), abs(v[i - 1] + w * (v[i] - v[i - 1]))
+    return None, None
+
+
+def wall_impact(t, gap, v, diameter, t_ref) -> dict:
+    """The impact measures of the module docstring from the time series of the gap to the wall
+    and the wall-normal velocity; {} when the gap never closes."""
+    t, gap, v = (np.asarray(a, dtype=float) for a in (t, gap, v))
+    t_c, _ = crossing(t, gap, v, 0.0, rising=False)
+    if t_c is None:
+        return {}
+    after = t >= t_c
+    ta, ga, va = t[after], gap[after], v[after]
+    peak = None  # the first sample after which the rebounding sphere turns back down, off the wall
+    for i in range(1, len(ta)):
+        if va[i - 1] > 0.0 >= va[i] and ga[i] > 0.0:
+            peak = i if ga[i] >= ga[i - 1] else i - 1
+            break
+    upto = slice(0, peak + 1) if peak is not None else slice(None)
+    _, u_01_in = crossing(t, gap, v, 0.1 * diameter, rising=False)
+    _, u_01_out = crossing(ta, ga, va, 0.1 * diameter, rising=True)
+    out = {
+        "e_0.1D": float(u_01_out / u_01_in) if u_01_out is not None and u_01_in else 0.0,
+        "rebound_height_over_D": max(float(ga[upto].max()), 0.0) / diameter,
+        "peak_time_over_tref": float((ta[peak] - t_c) / t_ref) if peak is not None else math.nan,
+    }
+    for frac in (0.5, 1.0):
+        tt = t_c + frac * t_ref
+        out[f"gap_over_D_at_{frac:g}tref"] = (float(np.interp(tt, ta, ga)) / diameter
+                                              if tt <= ta[-1] else math.nan)
+    return out
+
+
+def slip_velocity(run: dict) -> float:
+    """<u_f> - u_p at the end of a run (``io.read_run``): the x velocity averaged over the fluid
+    outside the particles minus that of particle 0."""
+    from .fluid import FluidState
+    from .ibm import ImmersedBoundary
+    from .simulation import build_grid
+
+    sc = run["scene"]
+    grid = build_grid(sc)
+    state = FluidState(grid)
+    for name in ("u", "v", "w"):
+        getattr(state, name)[...] = run["fields"][name]
+    p = run["particles"]
+    x = np.asarray(p["position"][-1], dtype=float)
+    radius = np.asarray(p["attrs"]["diameter"], dtype=float) / 2
+    u_f = ImmersedBoundary(grid, radius, sc["fluid"]["density"]).outer_mean_u(state, x)
+    return float(u_f - p["velocity"][-1][0, 0])
+
+
+def run_measures(run_dir) -> dict:
+    """The measures of a finished run with particles (run.h5 in ``run_dir``): ``slip_velocity``,
+    and the wall-impact measures of particle 0 when it reached the bottom wall under gravity;
+    those that do not exist for the run (NaN) are left out."""
+    from .io import read_run
+
+    run = read_run(Path(run_dir) / "run.h5")
+    p = run.get("particles")
+    if not p or "position" not in p:
+        return {}
+    out = {"slip_velocity": slip_velocity(run)}
+    d = float(np.asarray(p["attrs"]["diameter"])[0])
+    g = float(np.linalg.norm(run["scene"].get("gravity", [0.0, 0.0, 0.0])))
+    if g > 0.0:
+        pos = np.asarray(p["position"], dtype=float)
+        vel = np.asarray(p["velocity"], dtype=float)
+        out.update(wall_impact(p["time"], pos[:, 0, 1] - d / 2, vel[:, 0, 1], d, math.sqrt(d / g)))
+    return {k: v for k, v in out.items() if math.isfinite(v)}  # NaN: not measured
