@@ -433,8 +433,8 @@ def test_checkpoint_mid_contact_is_bitwise():
     model_b.load_state_dict(dict(np.load(buf)))
     xb, ub, wb, _, _ = run_substeps(model_b, *saved[:3], 150, t=saved[3])
     assert np.array_equal(xa, xb) and np.array_equal(ua, ub) and np.array_equal(wa, wb)
-    assert all(np.array_equal(a, b) for a, b in zip(model.state_dict().values(),
-                                                    model_b.state_dict().values()))
+    assert all(np.array_equal(a, b, equal_nan=True)  # first_contact: NaN until a contact is noted
+               for a, b in zip(model.state_dict().values(), model_b.state_dict().values()))
     with pytest.raises(ValueError, match="particles"):
         CollisionModel(wet_params(), [R], [MASS], [INERTIA], [True], 1, 1, 1).load_state_dict(
             model.state_dict())
@@ -496,3 +496,30 @@ def test_pair_search_matches_brute_force():
     assert one.n_records == 0 and one.n_pair_searches == 0
     one.forces(0.0, DT, np.array([[1.0, 0.115, 0.5]]), np.zeros((1, 3)), np.zeros((1, 3)))
     assert one.records()["q"].tolist() == [-1] and one.n_pair_searches == 0
+
+
+def test_first_contact_keeps_the_frozen_approach_speed():
+    """note_contacts keeps, per particle, the time, u_in and St of its first touching record (the
+    speed the model froze: here the dry impact speed), is not overwritten by later contacts, and
+    goes through state_dict / load_state_dict."""
+    params = dry_params()
+    model = CollisionModel(params, [R, R], [MASS, MASS], [INERTIA, INERTIA], [True, True], 3.0,
+                           1.0, 1.0)
+    v_n = 0.1
+    x = np.array([[0.5, R + 0.3 * v_n * DT, 0.5], [2.0, 0.5, 0.5]])
+    u = np.array([[0.0, -v_n, 0.0], [0.0, 0.0, 0.0]])
+    w = np.zeros((2, 3))
+    t = 0.0
+    for _ in range(40):
+        x, u, w, t, _ = run_substeps(model, x, u, w, 1, t=t)
+        model.note_contacts(t)
+    first = model.first_contact.copy()
+    assert np.isfinite(first[0, :2]).all() and np.isnan(first[1]).all()  # the second never touched
+    assert first[0, 2] == math.inf  # St without viscosity
+    assert first[0, 1] == pytest.approx(v_n, rel=1e-12) and 0.0 < first[0, 0] < 40 * SUB
+    model.note_contacts(t + 1.0)
+    assert np.array_equal(model.first_contact, first, equal_nan=True)
+    other = CollisionModel(params, [R, R], [MASS, MASS], [INERTIA, INERTIA], [True, True], 3.0,
+                           1.0, 1.0)
+    other.load_state_dict(model.state_dict())
+    assert np.array_equal(other.first_contact, first, equal_nan=True)

@@ -798,6 +798,8 @@ class CollisionModel:
         self.rec_f = np.zeros((0, N_F))
         self.rec_i = np.zeros((0, N_I), dtype=np.int64)
         self.n_pair_searches = 0
+        # per particle: time, frozen approach speed u_in and St of its first contact (NaN: none)
+        self.first_contact = np.full((n, 3), np.nan)
 
     # ---------------------------------------------------------------- search
     def pair_search(self, x) -> np.ndarray:
@@ -871,6 +873,24 @@ class CollisionModel:
         """Per-particle critical approach speed 9 St_crit mu_f / (rho_p D_p)."""
         return self._u_crit.copy()
 
+    def note_contacts(self, t):
+        """Keep, for each particle not yet in contact, time t, u_in and St of the first touching
+        record (a wall or a partner) it appears in."""
+        fc = self.first_contact
+        if not self.rec_i.shape[0] or not np.isnan(fc[:, 0]).any():
+            return
+        rows = np.nonzero(self.rec_i[:, I_TOUCH] == 1)[0]
+        for col, st_col in ((I_P, F_STP), (I_Q, F_STQ)):
+            who = self.rec_i[rows, col]
+            keep = who >= 0
+            r, w = rows[keep], who[keep]
+            new = np.isnan(fc[w, 0])
+            w_new, first = np.unique(w[new], return_index=True)
+            r_new = r[new][first]
+            fc[w_new, 0] = t
+            fc[w_new, 1] = self.rec_f[r_new, F_UIN]
+            fc[w_new, 2] = self.rec_f[r_new, st_col]
+
     # ---------------------------------------------------------------- records
     @property
     def n_records(self) -> int:
@@ -886,7 +906,8 @@ class CollisionModel:
         """Everything needed to continue bitwise: the records, as numpy arrays (copies)."""
         return {"collision_records_f": self.rec_f.copy(),
                 "collision_records_i": self.rec_i.copy(),
-                "collision_n_particles": np.array(self.n, dtype=np.int64)}
+                "collision_n_particles": np.array(self.n, dtype=np.int64),
+                "collision_first_contact": self.first_contact.copy()}
 
     def load_state_dict(self, d: dict):
         rf = np.ascontiguousarray(d["collision_records_f"], dtype=np.float64)
@@ -902,6 +923,8 @@ class CollisionModel:
             raise ValueError("collisions: checkpoint records name particles that do not exist")
         self.rec_f = rf.copy()
         self.rec_i = ri.copy()
+        if "collision_first_contact" in d:
+            self.first_contact[...] = d["collision_first_contact"]
 
 
 # ----------------------------------------------------------------------------- integration

@@ -12,10 +12,12 @@ y_p - R_p to the bottom wall, t_ref = sqrt(D_p/|g|) and t_c the time the gap fir
   ``peak_time_over_tref``: (time of that peak - t_c) / t_ref (NaN without a peak);
 * ``gap_over_D_at_0.5tref``, ``gap_over_D_at_1tref``: the gap at t_c + 0.5 and 1 t_ref, / D_p.
 
+* ``e_contact`` = u_out / u_in: u_in the approach speed the contact record froze at the first
+  contact (summary.json ``particles[0].first_contact``), u_out the largest upward speed after it.
+
 The tests (tests/test_validation_wet_impact.py) measure the same on every step of a run that stops
 after the peak (t_c there is the step at which the contact record starts, so peak times differ by
-up to a step). ``e_contact`` = u_out/u_in needs the approach speed the contact record freezes
-inside a collision sub-step, which the history does not hold: it is left to the tests.
+up to a step).
 """
 from __future__ import annotations
 
@@ -85,10 +87,12 @@ def slip_velocity(run: dict) -> float:
 
 
 def run_measures(run_dir) -> dict:
-    """The measures of a finished run with particles (run.h5 in ``run_dir``): ``slip_velocity``,
-    and the wall-impact measures of particle 0 when it reached the bottom wall under gravity;
-    those that do not exist for the run (NaN) are left out."""
+    """The measures of a finished run with particles (run.h5 and summary.json in ``run_dir``):
+    ``slip_velocity``, and the wall-impact measures of particle 0 when it reached the bottom wall
+    under gravity; those that do not exist for the run (NaN) are left out."""
     from .io import read_run
+
+    import json
 
     run = read_run(Path(run_dir) / "run.h5")
     p = run.get("particles")
@@ -101,4 +105,11 @@ def run_measures(run_dir) -> dict:
         pos = np.asarray(p["position"], dtype=float)
         vel = np.asarray(p["velocity"], dtype=float)
         out.update(wall_impact(p["time"], pos[:, 0, 1] - d / 2, vel[:, 0, 1], d, math.sqrt(d / g)))
+    summary_path = Path(run_dir) / "summary.json"
+    if summary_path.exists():
+        first = (json.loads(summary_path.read_text())["particles"] or [{}])[0].get("first_contact")
+        if first and first["u_in"] > 0.0:
+            after = np.asarray(p["time"]) >= first["time"] - 1e-12
+            u_out = float(np.asarray(p["velocity"], dtype=float)[after, 0, 1].max())
+            out["e_contact"] = max(u_out, 0.0) / first["u_in"]
     return {k: v for k, v in out.items() if math.isfinite(v)}  # NaN: not measured

@@ -252,6 +252,8 @@ class Simulation:
                 self.update_particles(k, dt)
         self.time += dt
         self.step_count += 1
+        if self.collisions is not None:
+            self.collisions.note_contacts(self.time)
         if self.ledger is not None:
             self.ledger.end_step(self.time)
         self.check_health(dt)
@@ -357,7 +359,16 @@ class Simulation:
                  "force_hydro": f["force_hydro"][n].tolist(), "torque_hydro": f["torque_hydro"][n].tolist(),
                  "force_ibm": f["force_ibm"][n].tolist(), "force_inner": f["force_inner"][n].tolist(),
                  "force_collision": f["force_collision"][n].tolist(),
-                 "torque_collision": f["torque_collision"][n].tolist()} for n in range(p.n)]
+                 "torque_collision": f["torque_collision"][n].tolist(),
+                 "first_contact": self._first_contact(n)} for n in range(p.n)]
+
+    def _first_contact(self, n):
+        """Time, frozen approach speed u_in and St of particle n's first contact, or None."""
+        fc = None if self.collisions is None else self.collisions.first_contact[n]
+        if fc is None or not np.isfinite(fc[0]):
+            return None
+        return {"time": float(fc[0]), "u_in": float(fc[1]),
+                "st": float(fc[2]) if np.isfinite(fc[2]) else None}
 
     def summary(self, wall_time: float) -> dict:
         tb, tt = self.fluid.wall_shear_stress()
