@@ -1,7 +1,7 @@
 """Measured against published values of every validation scene (rollsphere.studies.validation_rows;
 the quantity convention is that of rollsphere.studies.measured_value, documented in
 config/README.md). A quantity is looked up in the run's summary.json, in the quantities measured
-from its run.h5 (rollsphere.measures: e_0.1D, rebound_height_over_D, peak_time_over_tref,
+from its run.h5 (rollsphere.measures: e_0.1D, e_contact, rebound_height_over_D, peak_time_over_tref,
 gap_over_D_at_0.5tref, slip_velocity, ...), plus `blow_up` (1 when the run ended with exit status 3)
 and `exit_status`; anything else is "not measured"."""
 import json
@@ -37,7 +37,7 @@ note = ("deviation: |measured - published| / |published| when relative (the defa
         "|measured - published|; pass when it is at most the tolerance. A quantity is an expression "
         "of summary.json paths (particles.0.velocity.1 or particles[0].velocity_y), study quantities "
         "(u_p, omega_p, F_hx, F_cx, tau_bottom, tau_top, u_bulk), the run.h5 measures of "
-        "rollsphere.measures (e_0.1D, rebound_height_over_D, peak_time_over_tref, "
+        "rollsphere.measures (e_0.1D, e_contact, rebound_height_over_D, peak_time_over_tref, "
         "gap_over_D_at_0.5tref, slip_velocity), blow_up and exit_status: a term "
         "or a ratio, with abs(...) and -; or 'name = expression at ...'. Anything else is "
         "'not measured'.")
