@@ -21,6 +21,7 @@ up to a step).
 """
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 
@@ -91,8 +92,6 @@ def run_measures(run_dir) -> dict:
     ``slip_velocity``, and the wall-impact measures of particle 0 when it reached the bottom wall
     under gravity; those that do not exist for the run (NaN) are left out."""
     from .io import read_run
-
-    import json
 
     run = read_run(Path(run_dir) / "run.h5")
     p = run.get("particles")
