@@ -34,16 +34,13 @@ output: {history_every: 20}
 validation:
   - quantity: "slip_velocity = <u_f>_x - particles[0].velocity_x at t_end (<u_f>: mean over the fluid outside the particle)"
     value: 1.0
-    tolerance: 0.05
     source: >
       Schiller & Naumann, Z. Ver. Dtsch. Ing. 77:318 (1933): C_D = 24/Re (1 + 0.15 Re^0.687),
       Re < 800 (see Clift, Grace & Weber, Bubbles, Drops, and Particles, 1978, chapter 5)
     note: >
-      summary.json does not hold the mean fluid velocity: compute it from run.h5 (/fields/u
-      averaged, minus the particle's inner integral; mean_fluid_velocity in
-      tests/test_validation_ibm.py). Re_t = 5. Measured 0.979 at 16 cells per diameter; the 6 D_p box slows the sphere by about
-      9 % (box sizes 4, 6, 8, 10 D_p at 8 cells per diameter, 6 and 8 D_p at 16, see
-      docs/validation_ibm.md), so the box-corrected value is 1.05-1.07 (+5 to +7 %, outside the
-      tolerance); that correction is not trustworthy in this set-up (the tall box of
-      settling_sphere.yaml gives -5.8 % at 16 cells per diameter and converges to within 1 %). The Stokes-flow corrections (Hasimoto 1959, Faxen 1922) do not apply at
-      Re_t = 5, whose Oseen length nu/U = 0.2 D_p is much smaller than the box.
+      A record without a tolerance (status "measured"): the box correction of this set-up is not
+      trustworthy (the sphere settles into its own wake every 6 D_p; the walls in y make the
+      reference velocity ambiguous), so the slip velocity cannot be held against the unbounded
+      value; the tall box of settling_sphere.yaml is the validation. The table measures it from
+      run.h5 (rollsphere.measures.slip_velocity): 0.960 at 16 cells per diameter with the
+      converged forcing (0.979 with session 1's loops).
