@@ -808,12 +808,6 @@ class CollisionModel:
         return _pair_candidates(np.ascontiguousarray(x, dtype=np.float64), self.radius, self.free,
                                 self.lx, self.ly, self.lz, self._reach)
 
-    def candidates(self, x) -> np.ndarray:
-        """Walls within reach and (only when n > 1) pairs within reach, sorted by record key."""
-        self.n_pair_searches += self.n > 1
-        return _candidates(np.ascontiguousarray(x, dtype=np.float64), self.radius, self.free,
-                           self.lx, self.ly, self.lz, self._reach)
-
     # ---------------------------------------------------------------- forces
     def forces(self, t, dt, x, u, omega):
         """Collision force F (n,3) and torque T (n,3) at state (x, u, omega) and time t.
@@ -838,19 +832,6 @@ class CollisionModel:
         return (self.radius, self.mass, self.free, self._u_crit, self._k_grav, self._rho, self.lx,
                 self.ly, self.lz, self.wall_velocity, self._prm, self.rec_f, self.rec_i,
                 self._reach)
-
-    def advance_springs(self, delta, x, u, omega):
-        """Tangential-spring update over a particle sub-step of length delta, at the state reached
-        at its end: xi_t rotated onto the current tangent plane (length kept), xi_t += delta g_t,
-        and on slip (|F_t trial| > mu |F_n|) reset to -(mu |F_n| t_hat + d_t g_t)/k_t with t_hat
-        the direction of the trial force. Contacts whose gap opened are reset to lubrication-range
-        records, records beyond reach are dropped."""
-        x = np.ascontiguousarray(x, dtype=np.float64)
-        u = np.ascontiguousarray(u, dtype=np.float64)
-        omega = np.ascontiguousarray(omega, dtype=np.float64)
-        self.rec_f, self.rec_i = _advance(float(delta), x, u, omega, self.radius, self.lx, self.ly,
-                                          self.lz, self.wall_velocity, self._prm, self.rec_f,
-                                          self.rec_i, self._reach)
 
     def fluid_forces_off(self, x) -> np.ndarray:
         """bool (n): particles in a contact with gap <= 0 whose impact Stokes number

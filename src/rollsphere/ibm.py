@@ -123,6 +123,16 @@ def volume_fraction_box(offset, centre, radius, h, i0, j0, k0, out):
 
 
 @nb.njit(cache=True)
+def particle_box(centre, r, h, offset):
+    """(i0, j0, k0, size): the first cell and the edge, in cells, of the box that covers a sphere
+    on the lattice (i + offset) h with one cell to spare on each side."""
+    return (int(math.floor((centre[0] - r) / h - offset[0])) - 1,
+            int(math.floor((centre[1] - r) / h - offset[1])) - 1,
+            int(math.floor((centre[2] - r) / h - offset[2])) - 1,
+            int(math.ceil(2.0 * r / h)) + 3)
+
+
+@nb.njit(cache=True)
 def inner_integrals(fields, x, radius, h, out_lin, out_ang):
     """out_lin[p, c] = sum alpha u_c h^3 and out_ang[p] = sum alpha r x (e_c u_c) h^3 over the
     particle box of each sphere p and component c, with alpha the 8-corner volume fraction
@@ -135,15 +145,13 @@ def inner_integrals(fields, x, radius, h, out_lin, out_ang):
         r = radius[p]
         r_in2 = max(r - half_diag, 0.0) ** 2
         r_out2 = (r + half_diag) ** 2
-        size = int(math.ceil(2.0 * r / h)) + 3
+        size = particle_box(x[p], r, h, OFFSETS[0])[3]
         d = np.empty((size + 1, size + 1, size + 1))
         for comp in range(3):
             field = fields[comp]
             nx, nyc, nz = field.shape
             ox, oy, oz = OFFSETS[comp, 0], OFFSETS[comp, 1], OFFSETS[comp, 2]
-            i0 = int(math.floor((x[p, 0] - r) / h - ox)) - 1
-            j0 = int(math.floor((x[p, 1] - r) / h - oy)) - 1
-            k0 = int(math.floor((x[p, 2] - r) / h - oz)) - 1
+            i0, j0, k0, _ = particle_box(x[p], r, h, OFFSETS[comp])
             _corner_distances(OFFSETS[comp], x[p], r, h, i0, j0, k0, d)
             s = 0.0
             t0 = 0.0
@@ -471,11 +479,11 @@ def plane_profile(comp, index, weights, values, active, out):
 
 def volume_fraction(centre, r, h, offset):
     """(box origin (i0, j0, k0), alpha on the box) of one sphere for the cells centred at the
-    lattice (i + offset) h; the box covers the sphere with one cell to spare on each side."""
+    lattice (i + offset) h (the box of ``particle_box``)."""
     centre = np.ascontiguousarray(centre, dtype=float)
     offset = np.ascontiguousarray(offset, dtype=float)
-    lo = np.floor((centre - r) / h - offset).astype(np.int64) - 1
-    size = int(math.ceil(2 * r / h)) + 3
+    i0, j0, k0, size = particle_box(centre, r, h, offset)
+    lo = np.array([i0, j0, k0], dtype=np.int64)
     alpha = np.zeros((size, size, size))
     volume_fraction_box(offset, centre, r, h, lo[0], lo[1], lo[2], alpha)
     return lo, alpha
@@ -574,10 +582,6 @@ class ImmersedBoundary:
         return float(np.sqrt(err[self.active].mean()))
 
     # ------------------------------------------------------------------ inner fluid [KF12]
-    def volume_fraction(self, centre, r, comp):
-        """(box origin (i0, j0, k0), alpha on the box) of one sphere on grid ``comp``."""
-        return volume_fraction(centre, r, self.h, OFFSETS[comp])
-
     def outer_mean_u(self, fluid_state, x):
         """x velocity averaged over the fluid outside the particles: the total x momentum minus
         the inner integrals, over the box volume minus the particle volumes (the reference
