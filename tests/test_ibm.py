@@ -26,6 +26,19 @@ def test_kernel_moment_conditions():
         assert abs((w ** 2).sum() - 0.5) < 1e-14
 
 
+def test_support_weights_are_the_kernel():
+    """The supports' weights (one shared root per support, ibm._support) are the kernel of
+    [RPB99] (ibm.roma, METHODS 4's formula) at the three support points, for both staggered
+    offsets."""
+    h = 0.1
+    for xm in np.random.default_rng(1).uniform(-1, 1, 300):
+        for o in (0.0, 0.5):
+            i0, w0, w1, w2 = ibm._support.py_func(xm, o, h)
+            s = xm / h - o
+            ref = [ibm.roma.py_func(s - (i0 + a)) for a in range(3)]
+            assert np.abs(np.array([w0, w1, w2]) - ref).max() < 1e-15, (xm, o)
+
+
 @pytest.mark.parametrize("radius_cells", [3.0, 6.0, 12.0])
 def test_marker_volumes_tile_the_shell(radius_cells):
     h = 0.1

@@ -47,8 +47,10 @@ class Particles:
         # rigid inner fluid [U05]: rho_f V_p du_p/dt moves to the left-hand side
         self.mass_rigid = self.mass - self.rho_f * self.volume
         self.inertia_rigid = self.inertia * (1.0 - self.rho_f / self.density)
+        self.inertia_inner = self.rho_f / self.density * self.inertia  # rho_f I_p / rho_p
         self.motion = np.array([MOTION_CODES[p["motion"]] for p in specs], dtype=np.int64)
         self.free = self.motion == FREE
+        self.prescribed = self.motion == PRESCRIBED
         self.x = np.array([p["position"] for p in specs], dtype=float).reshape(n, 3)
         self.u = np.array([p["velocity"] for p in specs], dtype=float).reshape(n, 3)
         self.omega = np.array([p["angular_velocity"] for p in specs], dtype=float).reshape(n, 3)
@@ -105,8 +107,8 @@ class Particles:
             self.u[free] += du[free]
             self.omega[free] += (span * t_ext / inertia[:, None])[free]
             self.x[free] += 0.5 * span * (u0[free] + self.u[free])
-        _finish_update(span, self.rho_f, integrated, self.motion == PRESCRIBED, self.fluid_off,
-                       self.volume, self.rho_f / self.density * self.inertia, self.x, self.u,
+        _finish_update(span, self.rho_f, integrated, self.prescribed, self.fluid_off,
+                       self.volume, self.inertia_inner, self.x, self.u,
                        self.omega, u0, om0, f_c, t_c, self.lx, self.lz, fz["force_collision"],
                        fz["torque_collision"], fz["force_ibm"], fz["torque_ibm"],
                        fz["force_inner"], fz["torque_inner"], fz["force_hydro"],
