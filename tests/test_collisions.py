@@ -177,8 +177,9 @@ def test_resting_sphere_stays_at_rest():
 # ----------------------------------------------------------------------------- rolling / sliding
 def push_on_wall(force, n_ramp=60, n_hold=140):
     """Sphere resting on the wall, a tangential force at its centre ramped over n_ramp steps
-    (quasi-statically, so that the tangential spring does not overshoot) then held."""
-    model, x, _, _ = resting_start(wet_params())
+    (quasi-statically, so that the tangential spring does not overshoot) then held. The
+    tangential lubrication (tests/test_lubrication.py) is off: these are the laws of dry friction."""
+    model, x, _, _ = resting_start(wet_params(tangential_lubrication=False))
     u = np.zeros((1, 3))
     w = np.zeros((1, 3))
     T_ext = np.zeros((1, 3))
@@ -366,8 +367,9 @@ def test_collision_force_average_closes_momentum_budget():
 # ----------------------------------------------------------------------------- lubrication
 def test_lubrication_force_formula_cap_and_range():
     # F_l = -6 pi mu_f R_eff^2 g_n / max(zeta, zeta_min) for 0 < zeta <= 2h ([B17], docs/methods.md §6; the
-    # Stokes lubrication force between spheres, Cox & Brenner 1967), zeta_min = 3e-3 R_mean.
-    params = wet_params(gravity=0.0)
+    # Stokes lubrication force between spheres, Cox & Brenner 1967), zeta_min = 3e-3 R_mean. The
+    # tangential part is off here and tested in tests/test_lubrication.py.
+    params = wet_params(gravity=0.0, tangential_lubrication=False)
     rq = 0.6 * R
     r, m, inertia = spheres([R, rq])
     reff = R * rq / (R + rq)

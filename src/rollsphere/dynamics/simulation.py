@@ -65,6 +65,8 @@ class Simulation:
         self._stats = None
         self._snapshot_times = list(scene["output"]["snapshots"])
         self.set_initial_flow()
+        self._held_bulk = tuple(float(p.mean()) for p in self.laminar_profiles()) \
+            if scene["driving"].get("hold_bulk_velocity") else None
         # the scene decides the work: no particle, no IBM, no particle update, no collisions
         self.particles = self.ibm = self.collisions = None
         self.forcing = Forcing.from_scene(scene["ibm"], bool(scene["particles"]))
@@ -123,14 +125,28 @@ class Simulation:
         return ledger
 
     # ------------------------------------------------------------------ set-up
+    def laminar_profiles(self):
+        """The exact steady profiles u(y), w(y) of the driving and the walls at the cell centres."""
+        g, sc = self.grid, self.scene
+        mu, f = sc["fluid"]["viscosity"], sc["driving"]["body_force"]
+        wb, wt = sc["walls"]["bottom_velocity"], sc["walls"]["top_velocity"]
+        return (laminar_profile(g.y_centre, g.ly, mu, f[0], wb[0], wt[0]),
+                laminar_profile(g.y_centre, g.ly, mu, f[2], wb[1], wt[1]))
+
     def set_initial_flow(self):
         s = self.fluid.state
         if self.scene["initial"]["flow"] == "laminar":
-            g, sc = self.grid, self.scene
-            mu, f = sc["fluid"]["viscosity"], sc["driving"]["body_force"]
-            wb, wt = sc["walls"]["bottom_velocity"], sc["walls"]["top_velocity"]
-            s.u[...] = laminar_profile(g.y_centre, g.ly, mu, f[0], wb[0], wt[0])[None, :, None]
-            s.w[...] = laminar_profile(g.y_centre, g.ly, mu, f[2], wb[1], wt[1])[None, :, None]
+            pu, pw = self.laminar_profiles()
+            s.u[...] = pu[None, :, None]
+            s.w[...] = pw[None, :, None]
+
+    def hold_bulk_velocity(self):
+        """driving.hold_bulk_velocity: the domain means of u and w set back to those of the
+        laminar profiles by a uniform shift (the impulse of a uniform pressure gradient; the
+        divergence is unchanged)."""
+        s = self.fluid.state
+        for arr, bulk in zip((s.u, s.w), self._held_bulk):
+            arr -= arr.mean() - bulk
 
     # ------------------------------------------------------------------ time step
     def stable_dt(self) -> float:
@@ -172,6 +188,8 @@ class Simulation:
         if ibm is not None:
             ibm.force_helmholtz(plan, k, dt, fluid.star)
         fluid.project(k, dt)
+        if self._held_bulk is not None:
+            self.hold_bulk_velocity()
         if parts is not None:
             self.update_particles(k, dt)
 

@@ -145,7 +145,7 @@ def _resolve(raw: dict) -> dict:
         body = [float(a) for a in drv.get("body_force", [0.0, 0.0, 0.0])]
     mu = float(mu)
     out["fluid"] = {"density": rho, "viscosity": mu}
-    out["driving"] = {"body_force": body}
+    out["driving"] = {"body_force": body, "hold_bulk_velocity": bool(drv["hold_bulk_velocity"])}
     wb = [float(a) for a in s["walls"]["bottom_velocity"]]
     wt = [float(a) for a in s["walls"]["top_velocity"]]
     out["walls"] = {"bottom_velocity": wb, "top_velocity": wt}
@@ -301,6 +301,9 @@ def _resolve(raw: dict) -> dict:
                          f"(allowed: 0 <= mu_k <= mu_s)")
     out["collisions"] = col
     out["budgets"] = s["budgets"]
+    if out["driving"]["hold_bulk_velocity"] and out["budgets"]["enabled"]:
+        raise SceneError("driving.hold_bulk_velocity: true needs budgets.enabled: false (the held "
+                         "mean is an external force the budgets do not count)")
     out["limits"] = {"max_velocity": float(s["limits"]["max_velocity"]) * ref["u_ref"]}
     out["numerics"] = s["numerics"]
     return out

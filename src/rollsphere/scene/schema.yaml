@@ -83,6 +83,15 @@ properties:
         items: {type: number}
         minItems: 3
         maxItems: 3
+      hold_bulk_velocity:
+        description: >
+          hold the domain means of u and w (fluid and particles) at those of the undisturbed
+          laminar profile after every sub-step, by a uniform pressure gradient (constant flow
+          rate): a body in a laterally unbounded channel carries no net flux, and its force is
+          taken to infinity by the pressure, not by a mean flow (without it the periodic images
+          drive a mean flow); for the near-wall validation scenes; not with budgets.enabled
+        type: boolean
+        default: false
   walls:
     type: object
     additionalProperties: false
@@ -221,7 +230,11 @@ properties:
       mu_s: {description: "static friction coefficient (1000: no slip)", type: number, minimum: 0, maximum: 1000, default: 0.8}
       mu_k: {description: "kinetic friction coefficient, at most mu_s", type: number, minimum: 0, maximum: 1000, default: 0.15}
       zeta_min: {description: "roughness, in units of R_p", type: number, exclusiveMinimum: 0, maximum: 0.5, default: 3.0e-3}
-      lubrication_range: {description: "in grid spacings", type: number, minimum: 0, maximum: 10, default: 2.0}
+      lubrication_range: {description: "in grid spacings: the gap below which the grid is taken not to resolve the film (normal and tangential lubrication act inside it)", type: number, minimum: 0, maximum: 10, default: 2.0}
+      tangential_lubrication:
+        description: "paper Eq. 4 F_lt: the log-singular Stokes resistance to sliding and rolling near contact (sphere-wall [GCB67], sphere-sphere [JO84]) for the part of the film the grid does not resolve, force and torque, below lubrication_range (docs/methods.md §6)"
+        type: boolean
+        default: true
       contact_steps: {description: "T_c / dt", type: number, minimum: 1, maximum: 1000, default: 10}
       st_crit: {type: number, minimum: 0, default: 5.0}
       substeps:

@@ -8,6 +8,10 @@ Model (all forces act on particle p; particle q receives the opposite force):
   ``omega_q`` term), ``g_n = (g_cp . n) n``, ``g_t = g_cp - g_n``.
 * lubrication, ``0 < zeta_n <= lubrication_range h``:
   ``F_l = -6 pi mu_f R_eff^2 g_n / max(zeta_n, zeta_min)`` with ``zeta_min = zeta_min R_mean``.
+* tangential lubrication (paper Eq. 4 F_lt, ``tangential_lubrication``), ``zeta_n < zeta_res =
+  lubrication_range h``: the log-singular sliding and rolling resistance of [GCB67a] / [JO84]
+  counted below zeta_res, ``L = ln(zeta_res / max(zeta_n, zeta_min))``, force and torque
+  (:func:`contact.tangential_lubrication`; docs/methods.md §6).
 * normal contact, ``zeta_n <= 0`` (adaptive collision time [KF12b] with the explicit fit of [R15]):
   ``F_n = -k_n |zeta_n|^{3/2} n - d_n g_n``, k_n and d_n frozen at the start of the contact
   (see :func:`actm_coefficients`), contact time ``T_c = contact_steps dt``.

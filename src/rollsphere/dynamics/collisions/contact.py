@@ -12,7 +12,8 @@ import numpy as np
 from ...discrete.geometry import min_image
 from .params import (F_DN, F_DT, F_KN, F_KT, F_STP, F_STQ, F_T0, F_UIN, F_XI, I_P, I_Q,
                      I_SLIDE, I_TOUCH, N_F, N_I, P_DTFAC, P_KAPPA, P_LAMBDA, P_LUB, P_LUBON,
-                     P_MUF, P_MUK, P_MUS, P_NSTEPS, P_STCRIT, P_TSTAR, P_ZMIN, WALL_BOTTOM)
+                     P_LUBTON, P_MUF, P_MUK, P_MUS, P_NSTEPS, P_STCRIT, P_TSTAR, P_ZMIN,
+                     WALL_BOTTOM)
 
 
 @numba.njit(cache=True, inline="always")
@@ -72,6 +73,101 @@ def _geometry(p, q, x, u, omega, radius, lx, ly, lz, wall_vel):
     g1 = v1 + (w2 * n0 - w0 * n2)
     g2 = v2 + (w0 * n1 - w1 * n0)
     return gap, n0, n1, n2, g0, g1, g2
+
+
+@numba.njit(cache=True, inline="always")
+def tangential_coefficients(beta):
+    """Coefficients of the log-singular tangential resistance of sphere p near sphere q
+    (beta = R_q / R_p; beta = inf: a plane wall), docs/methods.md §6:
+
+    F_p = -6 pi mu R_p L [A du_t + B_p R_p omega_p x n + B_q R_q omega_q x n],
+    T_p = -8 pi mu R_p^2 L n x [(3/4) B_p du_t + C_p R_p omega_p x n + C_q R_q omega_q x n],
+
+    du_t the tangential part of u_p - u_q, L the logarithm of the gap ratio. A, B_p and C_p are
+    the ln(1/xi) coefficients of Y^A_11, Y^B_11 and Y^C_11 of [JO84] (the wall limits 8/15, 2/15,
+    2/5 of [GCB67], O'Neill & Stewartson 1967); B_q and C_q follow from them because a rigid
+    rotation of the pair has no singular resistance (C_q = beta/(10 (1 + beta)) is Y^C_12 of
+    [JO84]); the torque-translation coupling (3/4) B_p is the force-rotation one by the
+    reciprocal theorem. Returns (A, B_p, B_q, C_p, C_q)."""
+    if beta == np.inf:
+        return 8.0 / 15.0, 2.0 / 15.0, 0.0, 0.4, 0.0
+    b1 = 1.0 + beta
+    a = 4.0 / 15.0 * beta * (2.0 + beta + 2.0 * beta * beta) / (b1 * b1 * b1)
+    bp = 2.0 / 15.0 * beta * (4.0 + beta) / (b1 * b1)
+    bq = 2.0 / 15.0 * beta * (4.0 * beta + 1.0) / (b1 * b1)
+    return a, bp, bq, 0.4 * beta / b1, 0.1 * beta / b1
+
+
+@numba.njit(cache=True, inline="always")
+def _tangential_half(rp, log_ratio, muf, beta, du0, du1, du2, vp0, vp1, vp2, vq0, vq1, vq2,
+                     n0, n1, n2):
+    """Force and torque of :func:`tangential_coefficients` on the sphere of radius rp, with du
+    the tangential relative velocity and vp, vq the tangential vectors R omega x n of the sphere
+    and of its partner (n towards the partner)."""
+    a, bp, bq, cp, cq = tangential_coefficients(beta)
+    cf = -6.0 * math.pi * muf * rp * log_ratio
+    f0 = cf * (a * du0 + bp * vp0 + bq * vq0)
+    f1 = cf * (a * du1 + bp * vp1 + bq * vq1)
+    f2 = cf * (a * du2 + bp * vp2 + bq * vq2)
+    ct = -8.0 * math.pi * muf * rp * rp * log_ratio
+    d = 0.75 * bp
+    w0 = d * du0 + cp * vp0 + cq * vq0
+    w1 = d * du1 + cp * vp1 + cq * vq1
+    w2 = d * du2 + cp * vp2 + cq * vq2
+    return (f0, f1, f2, ct * (n1 * w2 - n2 * w1), ct * (n2 * w0 - n0 * w2),
+            ct * (n0 * w1 - n1 * w0))
+
+
+@numba.njit(cache=True)
+def tangential_lubrication(p, q, gap, n0, n1, n2, u, omega, radius, wall_vel, prm, F, T, Fl):
+    """F_lt of paper Eq. 4 (docs/methods.md §6) for record (p, q) at gap zeta: the asymptotic
+    resistance less its value at the resolved gap zeta_res = lubrication_range h, i.e.
+    L = ln(zeta_res / max(zeta, zeta_min)) (the roughness cap of the normal part, also in contact),
+    0 beyond zeta_res. Adds the force to F and Fl (p and, opposite, q) and the torques to T."""
+    zres = prm[P_LUB]
+    rp = radius[p]
+    if q >= 0:
+        rq = radius[q]
+        zmin = prm[P_ZMIN] * 0.5 * (rp + rq)
+    else:
+        rq = np.inf
+        zmin = prm[P_ZMIN] * rp
+    if gap >= zres or zres <= zmin:
+        return
+    lr = math.log(zres / max(gap, zmin))
+    if q >= 0:
+        du0, du1, du2 = u[p, 0] - u[q, 0], u[p, 1] - u[q, 1], u[p, 2] - u[q, 2]
+        vq0 = rq * (omega[q, 1] * n2 - omega[q, 2] * n1)
+        vq1 = rq * (omega[q, 2] * n0 - omega[q, 0] * n2)
+        vq2 = rq * (omega[q, 0] * n1 - omega[q, 1] * n0)
+    else:
+        iw = 0 if q == WALL_BOTTOM else 1
+        du0 = u[p, 0] - wall_vel[iw, 0]
+        du1 = u[p, 1] - wall_vel[iw, 1]
+        du2 = u[p, 2] - wall_vel[iw, 2]
+        vq0, vq1, vq2 = 0.0, 0.0, 0.0
+    s = du0 * n0 + du1 * n1 + du2 * n2
+    du0, du1, du2 = du0 - s * n0, du1 - s * n1, du2 - s * n2
+    vp0 = rp * (omega[p, 1] * n2 - omega[p, 2] * n1)
+    vp1 = rp * (omega[p, 2] * n0 - omega[p, 0] * n2)
+    vp2 = rp * (omega[p, 0] * n1 - omega[p, 1] * n0)
+    muf = prm[P_MUF]
+    f0, f1, f2, t0, t1, t2 = _tangential_half(rp, lr, muf, rq / rp, du0, du1, du2, vp0, vp1, vp2,
+                                              vq0, vq1, vq2, n0, n1, n2)
+    _add_pair(F, p, q, f0, f1, f2)
+    _add_pair(Fl, p, q, f0, f1, f2)
+    T[p, 0] += t0
+    T[p, 1] += t1
+    T[p, 2] += t2
+    if q >= 0:
+        # the partner's torque: the same law seen from q (n -> -n, R_p <-> R_q); its force is
+        # -F_p exactly (checked in the tests)
+        _, _, _, t0, t1, t2 = _tangential_half(rq, lr, muf, rp / rq, -du0, -du1, -du2,
+                                               -vq0, -vq1, -vq2, -vp0, -vp1, -vp2,
+                                               -n0, -n1, -n2)
+        T[q, 0] += t0
+        T[q, 1] += t1
+        T[q, 2] += t2
 
 
 @numba.njit(cache=True)
@@ -161,11 +257,15 @@ def _evaluate(t, dt, x, u, omega, radius, mass, free, u_crit, k_grav, rho, lx, l
     Ft[:] = 0.0
     Fl[:] = 0.0
     lub_on = prm[P_LUBON] > 0.0
+    lubt_on = prm[P_LUBTON] > 0.0
     lub_range = prm[P_LUB]
     for r in range(rec_i.shape[0]):
         p = rec_i[r, I_P]
         q = rec_i[r, I_Q]
         gap, n0, n1, n2, g0, g1, g2 = _geometry(p, q, x, u, omega, radius, lx, ly, lz, wall_vel)
+        if lubt_on:
+            tangential_lubrication(p, q, gap, n0, n1, n2, u, omega, radius, wall_vel, prm, F, T,
+                                   Fl)
         gdn = g0 * n0 + g1 * n1 + g2 * n2
         f0 = 0.0
         f1 = 0.0

@@ -12,7 +12,7 @@ from .contact import _fluid_off, _start_contact
 from ...discrete.rk3 import SPANS as RK3_SPANS
 from .integrator import _forces, _integrate
 from .params import (F_DN, F_DT, F_KN, F_KT, F_STP, F_STQ, F_UIN, FLOAT_COLUMNS, I_P, I_Q,
-                     I_TOUCH, INT_COLUMNS, N_F, N_I, P_LUBON, CollisionParams)
+                     I_TOUCH, INT_COLUMNS, N_F, N_I, CollisionParams)
 from .search import _pair_candidates
 
 
@@ -28,7 +28,8 @@ def collision_model(scene: dict, particles, h: float):
         gravity=float(np.linalg.norm(scene["gravity"])), e_dry=c["e_dry"],
         poisson_ratio=c["poisson_ratio"], mu_s=c["mu_s"], mu_k=c["mu_k"],
         zeta_min=c["zeta_min"], lubrication_range=c["lubrication_range"],
-        contact_steps=c["contact_steps"], st_crit=c["st_crit"], substeps=tuple(c["substeps"]))
+        contact_steps=c["contact_steps"], st_crit=c["st_crit"], substeps=tuple(c["substeps"]),
+        tangential_lubrication=c["tangential_lubrication"])
     walls = np.array([[wl["bottom_velocity"][0], 0.0, wl["bottom_velocity"][1]],
                       [wl["top_velocity"][0], 0.0, wl["top_velocity"][1]]])
     return CollisionModel(params, particles.radius, particles.mass, particles.inertia,
@@ -87,7 +88,7 @@ class CollisionModel:
                                 / (np.where(fm, self._rho, 1.0) * 2.0 * self.radius), 0.0)
         self._k_grav = np.where(fm, safe_m * params.gravity
                                 * (params.rest_overlap * self.radius) ** -1.5, 0.0)
-        self._reach = params.lubrication_range * params.h if self._prm[P_LUBON] > 0 else 0.0
+        self._reach = params.reach
         self.rec_f = np.zeros((0, N_F))
         self.rec_i = np.zeros((0, N_I), dtype=np.int64)
         self.n_pair_searches = 0

@@ -14,11 +14,14 @@ from ...scene.load import schema
 # the collisions section of the scene schema: the one place of the defaults and allowed ranges
 _SCENE = schema()["properties"]["collisions"]["properties"]
 SCENE_KEYS = ("e_dry", "poisson_ratio", "mu_s", "mu_k", "zeta_min", "lubrication_range",
-              "contact_steps", "st_crit", "substeps")
+              "contact_steps", "st_crit", "substeps")  # numbers; then the switch below
+SCENE_SWITCHES = ("tangential_lubrication",)
 
 
 def _default(key):
     value = _SCENE[key]["default"]
+    if isinstance(value, bool):
+        return value
     return tuple(value) if isinstance(value, list) else float(value)
 
 # partner codes of the walls in a record's q column
@@ -39,8 +42,8 @@ INT_COLUMNS = ("p", "q", "touching", "sliding")
 
 # packed model constants handed to the kernels
 (P_LAMBDA, P_TSTAR, P_KAPPA, P_DTFAC, P_MUS, P_MUK, P_ZMIN, P_LUB, P_MUF, P_NSTEPS, P_STCRIT,
- P_LUBON) = range(12)
-N_P = 12
+ P_LUBON, P_LUBTON) = range(13)
+N_P = 13
 
 
 
@@ -53,7 +56,8 @@ class CollisionParams:
     ``lubrication_range`` is in grid spacings ``h``, ``contact_steps`` sets
     ``T_c = contact_steps dt`` with dt the fluid time step. ``gravity`` is |g| (only used for the
     resting-contact stiffness floor ``m_p |g| (rest_overlap R_p)^{-3/2}``). ``lubrication=False``
-    switches the lubrication force off (dry tests); so does ``mu_f = 0``.
+    switches every lubrication force off (dry tests); so does ``mu_f = 0``.
+    ``tangential_lubrication`` switches the tangential part (paper Eq. 4, F_lt) alone.
     """
 
     mu_f: float
@@ -71,6 +75,7 @@ class CollisionParams:
     substeps: tuple = _default("substeps")
     rest_overlap: float = 1e-3
     lubrication: bool = True
+    tangential_lubrication: bool = _default("tangential_lubrication")
 
     def __post_init__(self):
         from ...scene.load import _allowed
@@ -100,7 +105,8 @@ class CollisionParams:
         check(self.h > 0.0, "h", "> 0")
         check(self.gravity >= 0.0, "gravity", ">= 0 (the magnitude |g|)")
         check(0.0 < self.rest_overlap < 1.0, "rest_overlap", "in (0, 1) (fraction of R_p)")
-        check(isinstance(self.lubrication, (bool, np.bool_)), "lubrication", "a bool")
+        for key in ("lubrication", *SCENE_SWITCHES):
+            check(isinstance(getattr(self, key), (bool, np.bool_)), key, "true or false")
         object.__setattr__(self, "substeps", tuple(int(s) for s in self.substeps))
 
     # derived constants ------------------------------------------------------
@@ -134,7 +140,14 @@ class CollisionParams:
         p[P_STCRIT] = self.st_crit
         lub_on = self.lubrication and self.mu_f > 0.0 and self.lubrication_range > 0.0
         p[P_LUBON] = 1.0 if lub_on else 0.0
+        p[P_LUBTON] = 1.0 if lub_on and self.tangential_lubrication else 0.0
         return p
+
+    @property
+    def reach(self) -> float:
+        """The gap within which a pair or wall has a record: the lubrication range (0 without
+        lubrication: only contacts)."""
+        return self.lubrication_range * self.h if self.packed()[P_LUBON] > 0 else 0.0
 
 
 def _fit_lambda(e_dry: float) -> float:
