@@ -70,11 +70,13 @@ def sphere_scene(y_over_d=0.5, cpd=12, motion="fixed", loops=2, cfl=0.5, **extra
     return resolve(raw)
 
 
-@pytest.mark.parametrize("y_over_d", [0.5, 0.52, 1.0])
-def test_spread_momentum_lands_on_own_unknowns(y_over_d):
+@pytest.mark.parametrize("y_over_d, clearance", [(0.5, 1.5), (0.52, 1.5), (1.0, 1.5), (0.5, 0.5),
+                                                  (0.52, 0.0), (0.51, 1.0)])
+def test_spread_momentum_lands_on_own_unknowns(y_over_d, clearance):
     """sum of the spread force = -(force on the particle), per loop, also where the shell touches the
-    wall; nothing lands on a wall row of v."""
-    sim = Simulation(sphere_scene(y_over_d))
+    wall; nothing lands on a wall row of v. With ibm.wall_clearance below 1.5 the supports of the
+    markers nearer the wall are clipped there and renormalised: the same holds."""
+    sim = Simulation(sphere_scene(y_over_d, ibm={"wall_clearance": clearance}))
     g, b, p = sim.grid, sim.ibm, sim.particles
     p.u[0] = [0.3, -0.1, 0.2]
     p.omega[0] = [1.0, -2.0, 0.5]
@@ -92,11 +94,20 @@ def test_spread_momentum_lands_on_own_unknowns(y_over_d):
         assert np.abs(spread + b.f_ibm_particle[0]).max() < 1e-13 * np.abs(b.f_ibm_particle).max()
         assert not star.v[:, 0, :].any() and not star.v[:, -1, :].any()
     if y_over_d < 0.6:
-        assert not b.active.all()  # the wall switches off the markers near it
+        assert b.active.all() == (clearance == 0.0)  # the wall switches off those near it
+        wy = b.weights[b.active][:, :, 1, :]
+        np.testing.assert_allclose(wy.sum(axis=-1), 1.0, rtol=1e-14)
+        near = b.xm[b.active, 1] < 1.5 * g.dy  # their supports reach a wall row: clipped
+        assert near.any() == (clearance < 1.5)
+        if clearance < 1.5:
+            default = Simulation(sphere_scene(y_over_d))
+            default.ibm.place(p.x, p.u, p.omega)
+            assert b.active.sum() > default.ibm.active.sum()
 
 
-FORCINGS = [{"forcing": "cg"}] + [{"forcing": "loops", "forcing_loops": n, "loop_stage": stage}
-                                   for n in (0, 2, 5) for stage in ("predictor", "helmholtz")]
+FORCINGS = [{"forcing": "cg"}, {"forcing": "cg", "wall_clearance": 0.5}] + [
+    {"forcing": "loops", "forcing_loops": n, "loop_stage": stage}
+    for n in (0, 2, 5) for stage in ("predictor", "helmholtz")]
 
 
 @pytest.mark.parametrize("raw_ibm", FORCINGS, ids=lambda d: "-".join(str(v) for v in d.values()))

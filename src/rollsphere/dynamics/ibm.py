@@ -21,7 +21,7 @@ from ..discrete.geometry import OFFSETS, inner_integrals, min_image, outer_mean_
 from ..discrete.kernel import support
 from ..discrete.rk3 import span
 
-WALL_CLEARANCE = 1.5  # markers closer than 1.5 h to a wall are switched off [KF12]
+WALL_CLEARANCE = 1.5  # default: markers closer than 1.5 h to a wall are switched off [KF12]
 PARTNER_CLEARANCE = 3.0  # ... and those within R_q + 3 h of another particle's centre [B17]
 
 
@@ -49,11 +49,12 @@ def fibonacci_sphere(n: int) -> np.ndarray:
 
 
 @nb.njit(cache=True)
-def place_markers(owner, unit, marker_radius, radius, x, u, omega, ly, lx, lz, h, partners, xm, ud,
-                  active):
+def place_markers(owner, unit, marker_radius, radius, x, u, omega, ly, lx, lz, h, partners,
+                  clearance, xm, ud, active):
     """Marker positions X = x_p + r_p n_l (r_p the marker-sphere radius, R_p less the retraction),
-    desired velocities U_d = u_p + omega_p x (X - x_p) and the active flags (wall clearance 1.5 h;
-    partner clearance R_q + 3 h when ``partners``)."""
+    desired velocities U_d = u_p + omega_p x (X - x_p) and the active flags (wall clearance
+    ``clearance`` h, and markers inside the domain; partner clearance R_q + 3 h when
+    ``partners``)."""
     n_p = x.shape[0]
     for m in range(owner.shape[0]):
         p = owner[m]
@@ -65,7 +66,8 @@ def place_markers(owner, unit, marker_radius, radius, x, u, omega, ly, lx, lz, h
         ud[m, 0] = u[p, 0] + omega[p, 1] * rz - omega[p, 2] * ry
         ud[m, 1] = u[p, 1] + omega[p, 2] * rx - omega[p, 0] * rz
         ud[m, 2] = u[p, 2] + omega[p, 0] * ry - omega[p, 1] * rx
-        on = WALL_CLEARANCE * h <= xm[m, 1] <= ly - WALL_CLEARANCE * h
+        c = max(clearance * h, 1e-9 * h)
+        on = c <= xm[m, 1] <= ly - c
         if on and partners:
             for q in range(n_p):
                 if q == p:
@@ -105,7 +107,13 @@ def marker_supports(xm, active, h, shape, index, weights):
     """Grid indices (periodic ones wrapped) and kernel weights of the 3-point support of every
     active marker, per velocity component and direction: index/weights[m, comp, dim, 0:3].
     ``shape[comp]`` is the (nx, n_rows, nz) of component comp. Per direction the staggered
-    offsets take only the values 0 and 1/2, so each support is computed once and shared."""
+    offsets take only the values 0 and 1/2, so each support is computed once and shared.
+
+    Wall-normal direction: the rows of a component's unknowns are 0..ny-1 (u, w) and 1..ny-1 (v,
+    whose rows 0 and ny are the walls). A support that reaches past them (a marker closer than
+    1.5 h to a wall, ``ibm.wall_clearance`` < 1.5) is clipped there and its weights renormalised
+    to sum 1, so interpolation stays a weighted mean and spreading keeps the marker's whole force
+    (momentum is conserved); with the default clearance nothing is clipped."""
     for m in range(xm.shape[0]):
         if not active[m]:
             continue
@@ -117,6 +125,16 @@ def marker_supports(xm, active, h, shape, index, weights):
                     if OFFSETS[comp, dim] != o:
                         continue
                     n = shape[comp, dim]
+                    w0, w1, w2 = a0, a1, a2
+                    if dim == 1:
+                        lo = 1 if comp == 1 else 0
+                        hi = n - 2 if comp == 1 else n - 1
+                        if i0 < lo or i0 + 2 > hi:
+                            w0 = a0 if lo <= i0 <= hi else 0.0
+                            w1 = a1 if lo <= i0 + 1 <= hi else 0.0
+                            w2 = a2 if lo <= i0 + 2 <= hi else 0.0
+                            total = w0 + w1 + w2
+                            w0, w1, w2 = w0 / total, w1 / total, w2 / total
                     for a in range(3):
                         i = i0 + a
                         if dim != 1:  # periodic: wrap (a support is shorter than the box)
@@ -124,10 +142,14 @@ def marker_supports(xm, active, h, shape, index, weights):
                                 i += n
                             elif i >= n:
                                 i -= n
+                        else:  # a clipped row (weight 0) points at a row of the unknowns
+                            lo = 1 if comp == 1 else 0
+                            hi = n - 2 if comp == 1 else n - 1
+                            i = min(max(i, lo), hi)
                         index[m, comp, dim, a] = i
-                    weights[m, comp, dim, 0] = a0
-                    weights[m, comp, dim, 1] = a1
-                    weights[m, comp, dim, 2] = a2
+                    weights[m, comp, dim, 0] = w0
+                    weights[m, comp, dim, 1] = w1
+                    weights[m, comp, dim, 2] = w2
 
 
 @nb.njit(cache=True, inline="always")
@@ -166,8 +188,8 @@ def _spread_one(field, index, weights, m, comp, g):
 def forcing_loop(fields, index, weights, ud, active, dv, c, h, fm):
     """One direct-forcing loop on the three components (u~ or u*) [U05]:
     U_l = sum u delta_h h^3;  F_l = (U_d - U_l)/c;  u += c sum_l F_l delta_h dV_l, marker by
-    marker. Active markers keep 1.5 h from the walls, so their supports hold only the domain's
-    own unknowns (no ghost, no wall row)."""
+    marker. The supports hold only the domain's own unknowns (no ghost, no wall row: see
+    ``marker_supports``)."""
     inv_h3 = 1.0 / (h * h * h)
     for comp in range(3):
         field = fields[comp]
@@ -362,7 +384,8 @@ class ImmersedBoundary:
     -rho_f sum_l F_l dV_l (and its torque) to ``f_ibm_particle``.
     """
 
-    def __init__(self, grid, radius, rho_f, retraction: float = 0.0):
+    def __init__(self, grid, radius, rho_f, retraction: float = 0.0,
+                 wall_clearance: float = WALL_CLEARANCE):
         if not grid.is_cubic:
             raise ValueError("the immersed boundary needs equal grid spacing in x, y, z")
         self.grid = grid
@@ -390,6 +413,7 @@ class ImmersedBoundary:
         self.weights = np.zeros((n_m, 3, 3, 3))
         self.shapes = np.array([grid.shape, grid.shape_v, grid.shape], dtype=np.int64)
         self.partners = n_p > 1
+        self.wall_clearance = float(wall_clearance)
         self.f_ibm_particle = np.zeros((n_p, 3))
         self.t_ibm_particle = np.zeros((n_p, 3))
         self.ledger = None
@@ -402,7 +426,8 @@ class ImmersedBoundary:
     def place(self, x, u, omega):
         g = self.grid
         place_markers(self.owner, self.unit, self.marker_radius, self.radius, x, u, omega, g.ly,
-                      g.lx, g.lz, self.h, self.partners, self.xm, self.ud, self.active)
+                      g.lx, g.lz, self.h, self.partners, self.wall_clearance, self.xm, self.ud,
+                      self.active)
         marker_supports(self.xm, self.active, self.h, self.shapes, self.index, self.weights)
 
     def reset(self):

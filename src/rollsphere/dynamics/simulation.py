@@ -79,7 +79,8 @@ class Simulation:
             self.particles = Particles(scene["particles"], fl["density"], scene["gravity"],
                                        d["lx"], d["lz"])
             self.ibm = ImmersedBoundary(self.grid, self.particles.radius, fl["density"],
-                                        scene["ibm"]["marker_retraction"])
+                                        scene["ibm"]["marker_retraction"],
+                                        scene["ibm"]["wall_clearance"])
             lin, ang = self.ibm.inner_integrals(self.fluid.state, self.particles.x)
             self.particles.inner_lin[...] = lin
             self.particles.inner_ang[...] = ang

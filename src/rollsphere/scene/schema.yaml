@@ -213,6 +213,12 @@ properties:
       inner_fluid:
         enum: [integrated, rigid]
         default: integrated
+      wall_clearance:
+        description: "markers closer than this many h to a wall are switched off ([KF12]: 1.5, where the 3-point support just stops short of the wall rows); below 1.5 the supports of the nearer markers are clipped at the wall and renormalised (docs/methods.md §4)"
+        type: number
+        minimum: 0
+        maximum: 1.5
+        default: 1.5
       marker_retraction:
         description: "markers on a sphere of radius R_p - marker_retraction h instead of on the surface (Breugem, J. Comput. Phys. 231, 2012, retracts by 0.3 h): the forcing band of the kernel makes the sphere look larger by a fraction of h; 0 (docs/methods.md §4) keeps them on the surface"
         type: number
