@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..dynamics.collisions import wall_lubrication_model
 from .atomic import atomic_outputs, write_json
 from .provenance import provenance
 from .runfile import write_run
@@ -56,13 +57,21 @@ def particle_summary(sim) -> list:
     if sim.particles is None:
         return []
     p, f = sim.particles, sim.step_forces
-    return [{"position": p.x[n].tolist(), "velocity": p.u[n].tolist(),
+    out = [{"position": p.x[n].tolist(), "velocity": p.u[n].tolist(),
              "angular_velocity": p.omega[n].tolist(),
              "force_hydro": f["force_hydro"][n].tolist(), "torque_hydro": f["torque_hydro"][n].tolist(),
              "force_ibm": f["force_ibm"][n].tolist(), "force_inner": f["force_inner"][n].tolist(),
              "force_collision": f["force_collision"][n].tolist(),
              "torque_collision": f["torque_collision"][n].tolist(),
              "first_contact": first_contact(sim, n)} for n in range(p.n)]
+    if not p.free.all():  # fixed and prescribed particles: what F_lt would add (validation)
+        fl, tl = wall_lubrication_model(sim.scene, p, sim.grid.dx)
+        for n in np.flatnonzero(~p.free):
+            out[n].update({
+                "force_lubrication_model": fl[n].tolist(), "torque_lubrication_model": tl[n].tolist(),
+                "force_hydro_lubricated": (f["force_hydro"][n] + fl[n]).tolist(),
+                "torque_hydro_lubricated": (f["torque_hydro"][n] + tl[n]).tolist()})
+    return out
 
 
 def summary(sim, wall_time: float) -> dict:

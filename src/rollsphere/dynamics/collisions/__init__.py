@@ -45,8 +45,9 @@ sub-step is dt/15.
 """
 from __future__ import annotations
 
-from .model import RK3_SPANS, CollisionModel, collision_model, dry_step, integrate
+from .model import (RK3_SPANS, CollisionModel, collision_model, dry_step, integrate,
+                    wall_lubrication_model)
 from .params import WALL_BOTTOM, WALL_TOP, CollisionParams, actm_coefficients
 
 __all__ = ["CollisionParams", "CollisionModel", "collision_model", "actm_coefficients",
-           "integrate", "dry_step", "WALL_BOTTOM", "WALL_TOP", "RK3_SPANS"]
+           "integrate", "dry_step", "wall_lubrication_model", "WALL_BOTTOM", "WALL_TOP", "RK3_SPANS"]

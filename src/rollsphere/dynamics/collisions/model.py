@@ -8,32 +8,56 @@ import math
 
 import numpy as np
 
-from .contact import _fluid_off, _start_contact
+from .contact import _fluid_off, _start_contact, tangential_lubrication
 from ...discrete.rk3 import SPANS as RK3_SPANS
 from .integrator import _forces, _integrate
 from .params import (F_DN, F_DT, F_KN, F_KT, F_STP, F_STQ, F_UIN, FLOAT_COLUMNS, I_P, I_Q,
-                     I_TOUCH, INT_COLUMNS, N_F, N_I, CollisionParams)
+                     I_TOUCH, INT_COLUMNS, N_F, N_I, WALL_BOTTOM, WALL_TOP, CollisionParams)
 from .search import _pair_candidates
 
 
-def collision_model(scene: dict, particles, h: float):
-    """The [B17] model of a resolved scene, or None without free particles or with collisions
-    off (the scene decides the work)."""
-    c = scene["collisions"]
-    if not c["enabled"] or not particles.free.any():
-        return None
-    fl, wl, d = scene["fluid"], scene["walls"], scene["domain"]
-    params = CollisionParams(
+def _params(scene: dict, h: float) -> CollisionParams:
+    c, fl = scene["collisions"], scene["fluid"]
+    return CollisionParams(
         mu_f=fl["viscosity"], rho_f=fl["density"], h=h,
         gravity=float(np.linalg.norm(scene["gravity"])), e_dry=c["e_dry"],
         poisson_ratio=c["poisson_ratio"], mu_s=c["mu_s"], mu_k=c["mu_k"],
         zeta_min=c["zeta_min"], lubrication_range=c["lubrication_range"],
         contact_steps=c["contact_steps"], st_crit=c["st_crit"], substeps=tuple(c["substeps"]),
         tangential_lubrication=c["tangential_lubrication"])
-    walls = np.array([[wl["bottom_velocity"][0], 0.0, wl["bottom_velocity"][1]],
-                      [wl["top_velocity"][0], 0.0, wl["top_velocity"][1]]])
-    return CollisionModel(params, particles.radius, particles.mass, particles.inertia,
-                          particles.free, d["lx"], d["ly"], d["lz"], wall_velocity=walls)
+
+
+def _wall_velocities(scene: dict) -> np.ndarray:
+    wl = scene["walls"]
+    return np.array([[wl["bottom_velocity"][0], 0.0, wl["bottom_velocity"][1]],
+                     [wl["top_velocity"][0], 0.0, wl["top_velocity"][1]]])
+
+
+def wall_lubrication_model(scene: dict, particles, h: float):
+    """F_lt and its torque with the walls (docs/methods.md §6) for the non-free (fixed or
+    prescribed) particles, which the collision model does not move: what it would add to their
+    resolved force, for the near-wall validation. (n, 3) force and torque, zero for free
+    particles and beyond the resolved gap."""
+    n = particles.n
+    F, T, Fl = np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))
+    prm = _params(scene, h).packed()
+    walls, ly = _wall_velocities(scene), scene["domain"]["ly"]
+    x, u, w, r = particles.x, particles.u, particles.omega, particles.radius
+    for p in np.flatnonzero(~particles.free):
+        for q, gap, ny in ((WALL_BOTTOM, x[p, 1] - r[p], -1.0), (WALL_TOP, ly - x[p, 1] - r[p], 1.0)):
+            tangential_lubrication(p, q, gap, 0.0, ny, 0.0, u, w, r, walls, prm, F, T, Fl)
+    return Fl, T
+
+
+def collision_model(scene: dict, particles, h: float):
+    """The [B17] model of a resolved scene, or None without free particles or with collisions
+    off (the scene decides the work)."""
+    if not scene["collisions"]["enabled"] or not particles.free.any():
+        return None
+    d = scene["domain"]
+    return CollisionModel(_params(scene, h), particles.radius, particles.mass, particles.inertia,
+                          particles.free, d["lx"], d["ly"], d["lz"],
+                          wall_velocity=_wall_velocities(scene))
 
 
 class CollisionModel:

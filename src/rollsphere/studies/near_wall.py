@@ -1,0 +1,88 @@
+"""Near-wall validation (issue 13): a sphere translating parallel to the bottom wall, or rotating
+about an axis parallel to it, in fluid at rest, against the exact creeping-flow resistances of
+Chaoui & Feuillebois (2003) [CF03] (``analysis.exact.sphere_wall_resistance``).
+
+The sphere (D = 1, a = 0.5, mu = rho = 1) is held fixed and the walls move at -U (translation), or
+it is prescribed to rotate at omega_z = -W (rotation; the sense of rolling in +x); U = W a / 1 =
+0.01, so the Reynolds number U a / nu = 0.005 (creeping flow). The x-z period L and the channel
+height are finite: ``driving.hold_bulk_velocity`` keeps the net flux of the periodic box at that
+of an unbounded channel (zero in the walls' frame), and the box error left (the periodic images
+and the top wall) is measured by a box-size sweep (docs/validation_near_wall.md).
+
+Coefficients, with the signs of [CF03] (positive for a resisting force and torque):
+
+* translation at U:  F_x = -6 pi mu a U f_t,  T_z = -8 pi mu a^2 U c_t (the torque turns it
+  towards rolling);
+* rotation at omega_z = -W:  T_z = 8 pi mu a^3 W c_r,  F_x = 6 pi mu a^2 W f_r (the force pushes
+  it the way it would roll).
+
+``resolved`` is the force of the fluid on the sphere (IBM and inner fluid), ``lubricated`` adds the
+tangential lubrication F_lt that the collision model would apply at that gap
+(``force_hydro_lubricated`` in summary.json, docs/methods.md §6).
+"""
+from __future__ import annotations
+
+import math
+
+from ..analysis.exact import sphere_wall_resistance
+
+SPEED = 0.01       # U (translation) and W a (rotation)
+RADIUS = 0.5
+MOTIONS = ("translation", "rotation")
+
+
+def scene(motion: str, gap: float, cells_per_diameter: float, box=(4.0, 4.0, 4.0),
+          wall_clearance: float = 1.5, t_end: float = 4.0, dt: float = 0.02) -> dict:
+    """The raw scene (before ``scene.resolve``) of one near-wall case; gap = delta / a."""
+    if motion not in MOTIONS:
+        raise ValueError(f"motion = {motion!r} must be one of {', '.join(MOTIONS)}")
+    if not gap > 0:
+        raise ValueError(f"gap = {gap!r} must be > 0 (delta / a)")
+    lx, ly, lz = (float(b) for b in box)
+    y = (1.0 + gap) * RADIUS
+    if motion == "translation":
+        walls = {"bottom_velocity": [-SPEED, 0.0], "top_velocity": [-SPEED, 0.0]}
+        part = {"velocity": [0.0, 0.0, 0.0], "angular_velocity": [0.0, 0.0, 0.0],
+                "motion": "fixed"}
+    else:
+        walls = {"bottom_velocity": [0.0, 0.0], "top_velocity": [0.0, 0.0]}
+        part = {"velocity": [0.0, 0.0, 0.0], "angular_velocity": [0.0, 0.0, -SPEED / RADIUS],
+                "motion": "prescribed"}
+    return {
+        "name": f"near_wall_{motion}_{gap:g}",
+        "domain": {"size_in_diameters": [lx, ly, lz]},
+        "grid": {"cells_per_diameter": cells_per_diameter},
+        "fluid": {"density": 1.0, "viscosity": 1.0},
+        "walls": walls,
+        "driving": {"hold_bulk_velocity": True},
+        "initial": {"flow": "laminar"},
+        "particles": [{"diameter": 2 * RADIUS, "density_ratio": 1.0,
+                       "position_in_diameters": [lx / 2, y, lz / 2], **part}],
+        "ibm": {"wall_clearance": wall_clearance},
+        "time": {"t_end": t_end, "dt": dt},
+        "output": {"history_every": 10},
+    }
+
+
+def coefficients(summary: dict) -> dict:
+    """The coefficients of one near-wall run (its summary.json) against [CF03]: for each of the
+    two coefficients of the motion, resolved, lubricated, exact and their relative errors."""
+    p = summary["particles"][0]
+    a, s = RADIUS, SPEED
+    gap = p["position"][1] / a - 1.0
+    exact = sphere_wall_resistance(gap)
+    rotating = abs(p["angular_velocity"][2]) > 0.0
+    out = {"motion": "rotation" if rotating else "translation", "gap": gap}
+    for kind, fkey, tkey in (("resolved", "force_hydro", "torque_hydro"),
+                             ("lubricated", "force_hydro_lubricated", "torque_hydro_lubricated")):
+        f, t = p[fkey][0], p[tkey][2]
+        if rotating:  # omega_z = -W, W a = SPEED
+            vals = {"f_r": f / (6 * math.pi * a * s), "c_r": t / (8 * math.pi * a * a * s)}
+        else:
+            vals = {"f_t": -f / (6 * math.pi * a * s), "c_t": -t / (8 * math.pi * a * a * s)}
+        for name, v in vals.items():
+            out[f"{name}_{kind}"] = v
+            out[f"{name}_{kind}_error"] = v / exact[name] - 1.0
+    for name in (("f_r", "c_r") if rotating else ("f_t", "c_t")):
+        out[f"{name}_exact"] = exact[name]
+    return out
