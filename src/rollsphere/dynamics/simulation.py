@@ -30,11 +30,13 @@ from ..io.atomic import OutputWriteError
 from ..io.checkpoint import CheckpointError, fault_injection, load_checkpoint, save_checkpoint
 from ..io.outputs import write_outputs
 from .collisions import collision_model, integrate
+from .collisions.params import I_P, I_Q, I_SLIDE, I_TOUCH
 from .fluid import FluidStepper
 from .health import check_health, check_rigid_inertia
 from .ibm import Forcing, ImmersedBoundary
 from .ledger import MomentumLedger
 from .particles import FORCE_NAMES, STATE_NAMES, Particles
+from .rolling import UNKNOWN, particle_rolling_state, wall_contact_codes
 from .timestep import BlowUpError, landing_dt, stable_dt
 
 __all__ = ["Simulation", "BlowUpError", "CheckpointError", "build_grid"]
@@ -208,6 +210,31 @@ class Simulation:
             h.setdefault(name, []).append(arr.copy())
         for name in FORCE_NAMES:
             h.setdefault(name, []).append(self.step_forces[name].copy())
+        h.setdefault("wall_contact", []).append(self.wall_contact())
+
+    def wall_contact(self) -> np.ndarray:
+        """(n,) wall-contact code of every particle now: 0 none, 1 sticking, 2 sliding
+        (``dynamics.rolling``)."""
+        rec = None if self.collisions is None else self.collisions.rec_i
+        return wall_contact_codes(self.particles.n, rec, I_Q, I_P, I_TOUCH, I_SLIDE)
+
+    def rolling_state(self) -> list:
+        """Per particle, the ``rolling`` entry of summary.json (``dynamics.rolling``): slip of the
+        contact point, rolling ratio, |F_c,t|/|F_c,n|, stick or slide now and over the history,
+        and the time from which it rolls."""
+        p, f, wl = self.particles, self.step_forces, self.scene["walls"]
+        walls = {"bottom": tuple(wl["bottom_velocity"]), "top": tuple(wl["top_velocity"])}
+        codes = self.wall_contact()
+        hist = {k: np.asarray(v) for k, v in self.history.items()}
+        out = []
+        for n in range(p.n):
+            h = {k: v[:, n] if v.ndim > 1 else v for k, v in hist.items()}
+            out.append(particle_rolling_state(
+                radius=float(p.radius[n]), ly=self.grid.ly, wall_velocities=walls, x=p.x[n],
+                u=p.u[n], omega=p.omega[n], f_normal=f["force_collision_normal"][n],
+                f_tangential=f["force_collision_tangential"][n], contact=codes[n], t_end=self.time,
+                history=h))
+        return out
 
     # ------------------------------------------------------------------ state
     def fields(self) -> dict:
@@ -256,6 +283,10 @@ class Simulation:
             for k, v in sub("step_forces/").items():
                 self.step_forces[k][...] = v
             self.history = {k: list(v) for k, v in sub("history/").items()}
+            if "time" in self.history and "wall_contact" not in self.history:
+                # a checkpoint written before the contact state was recorded: unknown there
+                self.history["wall_contact"] = [np.full(self.particles.n, UNKNOWN, dtype=np.int64)
+                                                for _ in self.history["time"]]
         if self.collisions is not None:
             self.collisions.load_state_dict(sub("collisions/"))
         if self.forcing.converged:

@@ -56,13 +56,14 @@ def particle_summary(sim) -> list:
     if sim.particles is None:
         return []
     p, f = sim.particles, sim.step_forces
+    rolling = sim.rolling_state()
     return [{"position": p.x[n].tolist(), "velocity": p.u[n].tolist(),
              "angular_velocity": p.omega[n].tolist(),
              "force_hydro": f["force_hydro"][n].tolist(), "torque_hydro": f["torque_hydro"][n].tolist(),
              "force_ibm": f["force_ibm"][n].tolist(), "force_inner": f["force_inner"][n].tolist(),
              "force_collision": f["force_collision"][n].tolist(),
              "torque_collision": f["torque_collision"][n].tolist(),
-             "first_contact": first_contact(sim, n)} for n in range(p.n)]
+             "first_contact": first_contact(sim, n), "rolling": rolling[n]} for n in range(p.n)]
 
 
 def summary(sim, wall_time: float) -> dict:
