@@ -42,7 +42,7 @@ stability:                  # short runs; unstable = blow-up (non-finite or |u| 
   overrides: []
 
 convergence:
-  quantities: [u_p, omega_p, F_hx, F_cx, tau_bottom, tau_top, u_bulk]
+  quantities: [u_p, omega_p, F_hx, F_cx, tau_bottom, tau_top, u_bulk, u_slip, rolling_ratio]
 
 validation:                 # `snakemake validation -c2`
   scenes: config/scenes/validation

@@ -6,11 +6,13 @@ import math
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from rollsphere.dynamics import rolling
 from rollsphere.dynamics.simulation import Simulation
 from rollsphere.scene import load_scene, resolve
+from rollsphere.studies import QUANTITIES, convergence, non_monotone_text, richardson, run_quantities
 
 REPO = Path(__file__).resolve().parents[1]
 AT_REST = (0.0, 0.0)
@@ -132,6 +134,8 @@ def test_a_prescribed_rolling_sphere_reports_zero_slip_and_ratio_one(tmp_path):
     assert r["wall"] == "bottom"
     assert abs(r["slip_velocity"][0]) < 1e-12 and r["rolling_ratio"] == pytest.approx(1.0, abs=1e-12)
     assert r["rolling"] and r["rolling_since"] == 0.0  # from the start
+    q = run_quantities(s, ["u_slip", "rolling_ratio"])
+    assert abs(q["u_slip"]) < 1e-12 and q["rolling_ratio"] == pytest.approx(1.0, abs=1e-12)
     # the wrong sense of rotation: slip 2U, ratio -1, never rolling
     s = _prescribed_rolling_run(tmp_path / "back", +1.0)
     r = s["particles"][0]["rolling"]
@@ -196,3 +200,41 @@ def test_a_free_sphere_on_the_wall_records_its_contact(tmp_path):
     assert r["rolling_ratio"] == pytest.approx(-w * R / u, rel=1e-12)
     on_disk = json.loads((tmp_path / "summary.json").read_text())  # nulls, not NaN
     assert on_disk["particles"][0]["rolling"] == json.loads(json.dumps(r))
+
+
+def test_the_rolling_quantities_are_study_quantities():
+    for q in ("u_slip", "rolling_ratio", "F_ratio", "sliding_fraction"):
+        assert QUANTITIES[q][0].startswith("particles.0.rolling.")
+    summary = {"particles": [{"rolling": {"slip_velocity": [0.07, 0.0, 0.0], "rolling_ratio": 0.84,
+                                          "force_ratio_tangential_normal": 0.15,
+                                          "sliding_fraction": None}}]}
+    q = run_quantities(summary, ["u_slip", "rolling_ratio", "F_ratio", "sliding_fraction"])
+    assert q["u_slip"] == 0.07 and q["rolling_ratio"] == 0.84 and q["F_ratio"] == 0.15
+    assert math.isnan(q["sliding_fraction"])  # null: not measured
+
+
+def test_richardson_of_five_levels_uses_the_three_finest():
+    """12, 16, 24, 32, 48 cells per diameter: the order comes from 24, 32, 48 only (garbage on the
+    coarse levels does not matter)."""
+    cpd = np.array([12, 16, 24, 32, 48.0])
+    h = 1 / cpd
+    f = 1.0 + 0.3 * h ** 1.5
+    f[:2] = [7.0, -3.0]
+    r = richardson(h, f)
+    assert r.kind == "monotone" and r.order == pytest.approx(1.5, rel=1e-9)
+    assert r.extrapolated == pytest.approx(1.0, rel=1e-12)
+    _, orders = convergence(pd.DataFrame({"h": h, "q": f}), "h", ["q"])
+    assert orders["levels"].iloc[0] == ", ".join(f"{x:.6g}" for x in h[-3:])
+
+
+def test_the_non_monotone_sentence_names_the_quantities_and_their_kind():
+    cpd = np.array([16, 24, 32, 48.0])
+    h = 1 / cpd
+    levels = pd.DataFrame({"h": h, "u_p": 1 + h, "omega_p": [1.0, 1.1, 1.05, 1.07],
+                           "tau_bottom": [1.0, 1.01, 1.03, 1.07]})
+    _, orders = convergence(levels, "h", ["u_p", "omega_p", "tau_bottom"])
+    text = non_monotone_text("space", orders, "D_p/h = 24, 32, 48")
+    assert text == ("Sweep space: 2 of 3 quantities do not converge monotonically over the three "
+                    "finest levels (D_p/h = 24, 32, 48): omega_p (oscillatory), tau_bottom (divergent).")
+    ok = non_monotone_text("space", orders[orders["quantity"] == "u_p"])
+    assert ok.startswith("Sweep space: every quantity converges monotonically over the three finest")

@@ -71,7 +71,8 @@ EXPECTED_ORDERS = {"space": {"tau_top": (2.0, 1.64, 2.36)}, "time": {"F_hx": (0.
 @pytest.mark.slow
 def test_quick_convergence_tables_are_sane(quick):
     work, _ = quick
-    quantities = ["u_p", "omega_p", "F_hx", "F_cx", "tau_bottom", "tau_top", "u_bulk"]
+    quantities = yaml.safe_load((work / "config/config.yaml").read_text())["convergence"]["quantities"]
+    assert {"u_slip", "rolling_ratio"} <= set(quantities)  # the rolling state is in the tables
     kinds = {"monotone", "oscillatory", "divergent", "exact", "degenerate"}
     for sweep, n_levels in (("space", 4), ("time", 3)):
         levels = pd.read_csv(work / QUICK / "tables" / f"convergence_{sweep}.csv")
@@ -97,10 +98,37 @@ def test_quick_convergence_tables_are_sane(quick):
         assert (levels["wall_time_s"] > 0).all() and (levels["steps"] > 0).all()
         html = (work / QUICK / "tables" / f"convergence_{sweep}.html").read_text()
         assert "Observed order" in html and "<table>" in html
+        # the sentence naming the non-monotone quantities, in the table and in the report
+        sentence = (work / QUICK / "tables" / f"convergence_{sweep}_monotone.txt").read_text().strip()
+        bad = orders[orders["kind"].isin(["oscillatory", "divergent", "degenerate"])]
+        assert sentence.startswith(f"Sweep {sweep}: ")
+        if len(bad):
+            assert f"{len(bad)} of {len(quantities)} quantities do not converge monotonically" in sentence
+            assert sentence.endswith(", ".join(f"{q} ({k})" for q, k in zip(bad["quantity"], bad["kind"])) + ".")
+        else:
+            assert "every quantity converges monotonically" in sentence
+        assert sentence in html
+        assert sentence in (work / QUICK / "report.html").read_text(errors="replace"), sweep
     time_levels = pd.read_csv(work / QUICK / "tables" / "convergence_time.csv")
     assert sorted(time_levels["cfl"]) == [0.125, 0.25, 0.5]
     # a smaller CFL takes more steps
     assert time_levels.sort_values("cfl")["steps"].is_monotonic_decreasing
+
+
+@pytest.mark.slow
+def test_quick_summaries_hold_the_rolling_state(quick):
+    """Every run's summary.json has the rolling state of its sphere (README "Output files")."""
+    work, _ = quick
+    summaries = sorted((work / QUICK / "runs").glob("*/*/summary.json"))
+    assert len(summaries) >= 8
+    for path in summaries:
+        r = json.loads(path.read_text())["particles"][0]["rolling"]
+        assert {"slip_velocity", "rolling_ratio", "force_ratio_tangential_normal", "contact",
+                "contact_fraction", "sliding_fraction", "rolling_since"} <= set(r), path
+        assert r["wall"] == "bottom" and r["contact"] in ("none", "stick", "slide"), path
+        assert math.isfinite(r["slip_velocity"][0]) and math.isfinite(r["rolling_ratio"]), path
+    dens = pd.read_csv(work / QUICK / "tables" / "density_sweep.csv")
+    assert dens[["u_slip", "rolling_ratio"]].map(math.isfinite).all().all()
 
 
 @pytest.mark.slow

@@ -12,6 +12,8 @@ rule convergence:
     output:
         levels=f"{R}/tables/convergence_{{sweep}}.csv",
         orders=f"{R}/tables/convergence_{{sweep}}_orders.csv",
+        # the sentence naming the non-monotone quantities (read by the table's caption)
+        monotone=f"{R}/tables/convergence_{{sweep}}_monotone.txt",
         html=report(
             f"{R}/tables/convergence_{{sweep}}.html",
             caption="../report/convergence_table.rst",

@@ -190,10 +190,11 @@ properties:
       quantities:
         description: quantities of summary.json whose convergence is measured (rollsphere.studies.QUANTITIES)
         type: array
-        items: {enum: [u_p, omega_p, F_hx, F_cx, tau_bottom, tau_top, u_bulk]}
+        items: {enum: [u_p, omega_p, F_hx, F_cx, tau_bottom, tau_top, u_bulk, u_slip, rolling_ratio,
+                       F_ratio, sliding_fraction]}
         minItems: 1
         uniqueItems: true
-        default: [u_p, omega_p, F_hx, F_cx, tau_bottom, tau_top, u_bulk]
+        default: [u_p, omega_p, F_hx, F_cx, tau_bottom, tau_top, u_bulk, u_slip, rolling_ratio]
 
   validation:
     description: the validation target (snakemake validation)

@@ -1,10 +1,11 @@
 """Convergence in space (resolution sweep) or time (CFL sweep): table of the levels with their
 errors, observed orders and Richardson-extrapolated values, and a log-log error plot."""
+import html
 import json
 import sys
 
 sys.path.insert(0, snakemake.scriptdir)  # noqa: F821
-from _common import log_to, write_csv, write_html  # noqa: E402
+from _common import log_to, write_csv, write_html, write_text  # noqa: E402
 
 import pandas as pd  # noqa: E402
 
@@ -36,6 +37,13 @@ orders.insert(0, "sweep", sweep)
 write_csv(sm.output.levels, levels)
 write_csv(sm.output.orders, orders)
 print(orders.to_string(index=False))
+# the sentence the report's caption and the table page open with (rollsphere.studies.NON_MONOTONE)
+finest = levels.tail(3)
+finest_text = (f"D_p/h = {', '.join(f'{c:g}' for c in finest['cells_per_diameter'])}"
+               if axis == "space" else f"CFL = {', '.join(f'{c:g}' for c in finest['cfl'])}")
+monotone_text = studies.non_monotone_text(sweep, orders, finest_text)
+write_text(sm.output.monotone, monotone_text + "\n")
+print(monotone_text)
 
 # ---------------------------------------------------------------- html
 what = ("resolution D<sub>p</sub>/h at CFL = " + ", ".join(f"{c:g}" for c in levels["cfl"].unique())
@@ -52,6 +60,7 @@ values = levels[cols + quantities]
 errors = levels[cols[:2] + [f"{q}_rel_error" for q in quantities]].rename(
     columns={f"{q}_rel_error": f"{q} rel. error" for q in quantities})
 write_html(sm.output.html, f"Convergence in {sweep}: {what}", [
+    ("Monotone convergence", None, html.escape(monotone_text)),
     ("Observed order and Richardson extrapolation", show_orders, note_orders),
     ("Values of every level", values, None),
     ("Relative error of every level against the extrapolated value", errors,

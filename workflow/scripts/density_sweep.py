@@ -6,7 +6,6 @@ sys.path.insert(0, snakemake.scriptdir)  # noqa: F821
 from _common import log_to, write_csv, write_html  # noqa: E402
 
 import h5py  # noqa: E402
-import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from rollsphere import studies  # noqa: E402
@@ -29,11 +28,10 @@ for run, rho, spath, hpath in zip(sm.params.runs, sm.params.density_ratios, sm.i
                                   "y_p_over_dp": p["position"][:, 0, 1] / d})
     q = studies.run_quantities(s, names)
     u_ref = s["reference"]["u_ref"]
-    # rolling without slip on the bottom wall: u_p = -omega_z D_p/2
-    rolling = -q["omega_p"] * d / 2 / q["u_p"] if q["u_p"] else np.nan
+    # rolling_ratio = -omega_z R_p / u_p (bottom wall) and u_slip from summary.json's rolling state
     rows.append({"density_ratio": rho, "run": run, "steps": s["steps"],
                  "wall_time_s": s["wall_time_s"], **q, "u_p_over_uref": q["u_p"] / u_ref,
-                 "rolling_ratio": rolling, "y_p_over_dp": hist[rho]["y_p_over_dp"].iloc[-1]})
+                 "y_p_over_dp": hist[rho]["y_p_over_dp"].iloc[-1]})
 df = pd.DataFrame(rows).sort_values("density_ratio").reset_index(drop=True)
 write_csv(sm.output.csv, df)
 print(df.to_string(index=False))
@@ -41,7 +39,8 @@ write_html(sm.output.html, "Density sweep (|g| fixed)", [
     (None, df.drop(columns=["run"]),
      "End state at t<sub>end</sub>, solver units (rho<sub>f</sub> = L<sub>y</sub> = u<sub>ref</sub> = 1). "
      "rolling_ratio = -omega<sub>z</sub> D<sub>p</sub> / (2 u<sub>p</sub>): 1 for rolling without "
-     "slip, 0 for sliding without rotation. y_p_over_dp: height of the centre (0.5: touching the wall).")])
+     "slip, 0 for sliding without rotation; u_slip = u<sub>p</sub> + omega<sub>z</sub> D<sub>p</sub>/2, the slip of the "
+     "contact point on the bottom wall. y_p_over_dp: height of the centre (0.5: touching the wall).")])
 
 plots.density_sweep(df, sm.output.plot)
 plots.density_history(hist, sm.output.history)

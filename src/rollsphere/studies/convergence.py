@@ -137,6 +137,27 @@ def convergence(levels: pd.DataFrame, h_column: str, quantities) -> tuple[pd.Dat
     return df, pd.DataFrame(rows)
 
 
+# the kinds of :func:`richardson` that are not a monotone convergence (no order, no f*)
+NON_MONOTONE = ("oscillatory", "divergent", "degenerate")
+
+
+def non_monotone_text(sweep: str, orders: pd.DataFrame, finest: str | None = None) -> str:
+    """One sentence naming the quantities of a convergence table (``orders`` of
+    :func:`convergence`) that do not converge monotonically over its three finest levels, with
+    their kind: "Sweep space: 2 of 9 quantities do not converge monotonically over the three
+    finest levels (D_p/h = 24, 32, 48): omega_p (oscillatory), tau_bottom (divergent)."
+    ``finest`` describes those levels (default: the table's ``levels`` column, the level sizes)."""
+    bad = orders[orders["kind"].isin(NON_MONOTONE)]
+    if finest is None and len(orders):
+        finest = f"h = {orders['levels'].iloc[0]}"
+    where = f" over the three finest levels ({finest})" if finest else ""
+    if not len(bad):
+        return f"Sweep {sweep}: every quantity converges monotonically{where}."
+    names = ", ".join(f"{q} ({k})" for q, k in zip(bad["quantity"], bad["kind"]))
+    return (f"Sweep {sweep}: {len(bad)} of {len(orders)} quantities do not converge monotonically"
+            f"{where}: {names}.")
+
+
 def combined_reference(space_ref: float, time_ref: float, shared: float) -> float:
     """Estimate of the value at h -> 0 and dt -> 0 from a spatial extrapolation (at the CFL of the
     space sweep), a temporal one (at the resolution of the time sweep) and the run both sweeps share

@@ -15,11 +15,21 @@ QUANTITIES = {
     "tau_bottom": ("wall_shear_stress_bottom", r"$\tau_{w,bottom}$", "bottom wall shear stress"),
     "tau_top": ("wall_shear_stress_top", r"$\tau_{w,top}$", "top wall shear stress"),
     "u_bulk": ("bulk_velocity", r"$u_b$", "bulk velocity"),
+    # the rolling state (summary.json particles[i].rolling, dynamics/rolling.py)
+    "u_slip": ("particles.0.rolling.slip_velocity.0", r"$u_{slip}$",
+               "slip velocity of the contact point, u_p,x + omega_p,z R_p on the bottom wall"),
+    "rolling_ratio": ("particles.0.rolling.rolling_ratio", r"$-\omega_{p,z} R_p/u_p$",
+                      "rolling ratio -omega_p,z R_p / u_p,x (1: rolling without slip)"),
+    "F_ratio": ("particles.0.rolling.force_ratio_tangential_normal", r"$|F_{c,t}|/|F_{c,n}|$",
+                "tangential over normal collision force (mu_k while sliding)"),
+    "sliding_fraction": ("particles.0.rolling.sliding_fraction", "sliding fraction",
+                         "fraction of the history samples in wall contact that slide"),
 }
 
 
 # the quantities whose convergence order the pipeline reports by default
-CONVERGENCE_QUANTITIES = ("u_p", "omega_p", "F_hx", "F_cx", "tau_bottom", "tau_top", "u_bulk")
+CONVERGENCE_QUANTITIES = ("u_p", "omega_p", "F_hx", "F_cx", "tau_bottom", "tau_top", "u_bulk",
+                          "u_slip", "rolling_ratio")
 
 
 def summary_value(summary: dict, path: str):
