@@ -16,7 +16,8 @@ sweeps:                     # each sweep varies one parameter of the paper run (
   space:                    # resolution sweep at paper.cfl; order from the three finest levels
     study: convergence
     vary: cells_per_diameter
-    levels: [12, 16, 24, 32]
+    levels: [12, 16, 24, 32, 48]
+    threads_at: {48: 2}     # the 48 level as one two-thread job (236 s with two threads, issue 13)
     caption: Resolution sweep at the paper's CFL number.
   time:                     # CFL sweep at 24 cells per diameter; order from the three smallest CFL
     study: convergence

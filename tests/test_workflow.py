@@ -4,6 +4,7 @@ config validation, the default config's dry run and the linter."""
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 
@@ -240,6 +241,25 @@ def test_default_config_dry_run_and_lint_are_clean(tmp_path):
     assert not (work / "results").exists()
     lint = snakemake(work, "--lint", timeout=120)
     assert lint.returncode == 0 and "Congratulations" in lint.text, lint.text[-3000:]
+
+
+def test_threads_at_raises_the_threads_of_its_level_only(tmp_path):
+    """config sweeps.space.threads_at {48: 2}: the 48-cells-per-diameter run is one two-thread
+    job, the other levels use `threads` (1); snakemake caps it at --cores."""
+    work = copy_workflow(tmp_path / "wf")
+    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    assert 48 in cfg["sweeps"]["space"]["levels"] and cfg["sweeps"]["space"]["threads_at"] == {48: 2}
+    runs = [f"results/runs/paper/cpd{c}_cfl0.5_rho2.1/summary.json" for c in (32, 48)]
+
+    def threads(cores):
+        dry = snakemake(work, "-n", "-p", f"-c{cores}", *runs, timeout=120)
+        assert dry.returncode == 0, dry.text[-3000:]
+        cmds = [line for line in dry.text.splitlines() if "rollsphere run " in line]
+        return {int(re.search(r"cells_per_diameter=(\d+)", c).group(1)):
+                int(re.search(r"--threads (\d+)", c).group(1)) for c in cmds}
+
+    assert threads(2) == {32: 1, 48: 2}
+    assert threads(1) == {32: 1, 48: 1}
 
 
 def test_parsing_the_workflow_imports_no_matplotlib(tmp_path):

@@ -108,6 +108,21 @@ def sweep_text(name):
 
 PAPER_RUN = paper_run(PAPER["cells_per_diameter"], PAPER["cfl"], PAPER["density_ratio"])
 SWEEPS = {name: sweep_runs_of(name) for name in SWEEP_CONFIG}
+# run id -> threads of its simulation job where a sweep's `threads_at` names its level (the most
+# any sweep asks for a shared run); every other run uses config `threads`
+RUN_THREADS = {}
+for _name, _sweep in SWEEP_CONFIG.items():
+    for _level, _threads in _sweep["threads_at"].items():
+        for _lv, _run in zip(_sweep["levels"], SWEEPS[_name]):
+            if float(_lv) == float(_level):
+                RUN_THREADS[_run] = max(RUN_THREADS.get(_run, 0), int(_threads))
+
+
+def run_threads(wildcards):
+    """Threads of a run's simulation job (config `threads`, or its sweep level's `threads_at`)."""
+    return RUN_THREADS.get(wildcards.run, config["threads"])
+
+
 STUDY_RUNS = sorted({PAPER_RUN, *(r for runs in SWEEPS.values() for r in runs)})
 # the sweeps of each study, in config order
 CONVERGENCE_SWEEPS = [n for n, s in SWEEP_CONFIG.items() if s["study"] == "convergence"]

@@ -16,7 +16,7 @@ rule simulate:
         f"{R}/logs/simulate/{{run}}.log",
     benchmark:
         f"{R}/benchmarks/simulate/{{run}}.tsv"
-    threads: config["threads"]
+    threads: run_threads
     conda:
         "../envs/rollsphere.yaml"
     shell:

@@ -68,7 +68,7 @@ properties:
       paper scene with --set overrides, named after its parameters (config/README.md)
     type: object
     default:
-      space: {study: convergence, vary: cells_per_diameter, levels: [12, 16, 24, 32]}
+      space: {study: convergence, vary: cells_per_diameter, levels: [12, 16, 24, 32, 48], threads_at: {48: 2}}
       time: {study: convergence, vary: cfl, levels: [0.5, 0.25, 0.125], at: {cells_per_diameter: 24}}
       density: {study: density, vary: density_ratio, levels: [1.5, 2.1, 2.65, 5, 8], at: {cells_per_diameter: 16}}
     propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9]*$"}
@@ -113,6 +113,15 @@ properties:
             description: a sentence the report adds to the captions of the sweep's tables and figures
             type: string
             default: ""
+          threads_at:
+            description: >
+              threads of the simulation jobs of some levels, {level: threads} (e.g. {48: 2}); the
+              other levels use `threads`; a key that is not one of the levels is ignored (so a variant
+              with other levels inherits it harmlessly)
+            type: object
+            propertyNames: {pattern: "^[0-9]+(\\.[0-9]*)?$"}
+            additionalProperties: {type: integer, minimum: 1, maximum: 256}
+            default: {}
         allOf:
           - if: {required: [vary], properties: {vary: {const: cells_per_diameter}}}
             then: {properties: {levels: {items: *cpd}}}
