@@ -4,6 +4,7 @@ config validation, the default config's dry run and the linter."""
 import json
 import math
 import os
+import re
 import subprocess
 import sys
 
@@ -71,7 +72,8 @@ EXPECTED_ORDERS = {"space": {"tau_top": (2.0, 1.64, 2.36)}, "time": {"F_hx": (0.
 @pytest.mark.slow
 def test_quick_convergence_tables_are_sane(quick):
     work, _ = quick
-    quantities = ["u_p", "omega_p", "F_hx", "F_cx", "tau_bottom", "tau_top", "u_bulk"]
+    quantities = yaml.safe_load((work / "config/config.yaml").read_text())["convergence"]["quantities"]
+    assert {"u_slip", "rolling_ratio"} <= set(quantities)  # the rolling state is in the tables
     kinds = {"monotone", "oscillatory", "divergent", "exact", "degenerate"}
     for sweep, n_levels in (("space", 4), ("time", 3)):
         levels = pd.read_csv(work / QUICK / "tables" / f"convergence_{sweep}.csv")
@@ -97,10 +99,37 @@ def test_quick_convergence_tables_are_sane(quick):
         assert (levels["wall_time_s"] > 0).all() and (levels["steps"] > 0).all()
         html = (work / QUICK / "tables" / f"convergence_{sweep}.html").read_text()
         assert "Observed order" in html and "<table>" in html
+        # the sentence naming the non-monotone quantities, in the table and in the report
+        sentence = (work / QUICK / "tables" / f"convergence_{sweep}_monotone.txt").read_text().strip()
+        bad = orders[orders["kind"].isin(["oscillatory", "divergent", "degenerate"])]
+        assert sentence.startswith(f"Sweep {sweep}: ")
+        if len(bad):
+            assert f"{len(bad)} of {len(quantities)} quantities do not converge monotonically" in sentence
+            assert sentence.endswith(", ".join(f"{q} ({k})" for q, k in zip(bad["quantity"], bad["kind"])) + ".")
+        else:
+            assert "every quantity converges monotonically" in sentence
+        assert sentence in html
+        assert sentence in (work / QUICK / "report.html").read_text(errors="replace"), sweep
     time_levels = pd.read_csv(work / QUICK / "tables" / "convergence_time.csv")
     assert sorted(time_levels["cfl"]) == [0.125, 0.25, 0.5]
     # a smaller CFL takes more steps
     assert time_levels.sort_values("cfl")["steps"].is_monotonic_decreasing
+
+
+@pytest.mark.slow
+def test_quick_summaries_hold_the_rolling_state(quick):
+    """Every run's summary.json has the rolling state of its sphere (README "Output files")."""
+    work, _ = quick
+    summaries = sorted((work / QUICK / "runs").glob("*/*/summary.json"))
+    assert len(summaries) >= 8
+    for path in summaries:
+        r = json.loads(path.read_text())["particles"][0]["rolling"]
+        assert {"slip_velocity", "rolling_ratio", "force_ratio_tangential_normal", "contact",
+                "contact_fraction", "sliding_fraction", "rolling_since"} <= set(r), path
+        assert r["wall"] == "bottom" and r["contact"] in ("none", "stick", "slide"), path
+        assert math.isfinite(r["slip_velocity"][0]) and math.isfinite(r["rolling_ratio"]), path
+    dens = pd.read_csv(work / QUICK / "tables" / "density_sweep.csv")
+    assert dens[["u_slip", "rolling_ratio"]].map(math.isfinite).all().all()
 
 
 @pytest.mark.slow
@@ -212,6 +241,25 @@ def test_default_config_dry_run_and_lint_are_clean(tmp_path):
     assert not (work / "results").exists()
     lint = snakemake(work, "--lint", timeout=120)
     assert lint.returncode == 0 and "Congratulations" in lint.text, lint.text[-3000:]
+
+
+def test_threads_at_raises_the_threads_of_its_level_only(tmp_path):
+    """config sweeps.space.threads_at {48: 2}: the 48-cells-per-diameter run is one two-thread
+    job, the other levels use `threads` (1); snakemake caps it at --cores."""
+    work = copy_workflow(tmp_path / "wf")
+    cfg = yaml.safe_load((ROOT / "config" / "config.yaml").read_text())
+    assert 48 in cfg["sweeps"]["space"]["levels"] and cfg["sweeps"]["space"]["threads_at"] == {48: 2}
+    runs = [f"results/runs/paper/cpd{c}_cfl0.5_rho2.1/summary.json" for c in (32, 48)]
+
+    def threads(cores):
+        dry = snakemake(work, "-n", "-p", f"-c{cores}", *runs, timeout=120)
+        assert dry.returncode == 0, dry.text[-3000:]
+        cmds = [line for line in dry.text.splitlines() if "rollsphere run " in line]
+        return {int(re.search(r"cells_per_diameter=(\d+)", c).group(1)):
+                int(re.search(r"--threads (\d+)", c).group(1)) for c in cmds}
+
+    assert threads(2) == {32: 1, 48: 2}
+    assert threads(1) == {32: 1, 48: 1}
 
 
 def test_parsing_the_workflow_imports_no_matplotlib(tmp_path):
