@@ -18,14 +18,14 @@ from rollsphere.dynamics.collisions import CollisionModel, CollisionParams
 from rollsphere.dynamics.collisions.contact import tangential_coefficients
 
 MU, H = 0.1, 0.02
-RANGE = 2.0  # lubrication_range in h: zeta_res = 0.04
+RANGE = 2.0  # tangential_range (and lubrication_range) in h: zeta_res = 0.04
 
 
 def model(radii, tangential=True, zeta_min=1e-5, lx=10.0, ly=10.0, lz=10.0, **kw):
     r = np.asarray(radii, dtype=float)
     m = 4.0 / 3.0 * math.pi * r ** 3
     prm = CollisionParams(mu_f=MU, rho_f=1.0, h=H, zeta_min=zeta_min, lubrication_range=RANGE,
-                          tangential_lubrication=tangential, **kw)
+                          tangential_range=RANGE, tangential_lubrication=tangential, **kw)
     return CollisionModel(prm, r, m, 0.4 * m * r * r, np.ones(r.size, bool), lx, ly, lz)
 
 

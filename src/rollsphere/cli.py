@@ -121,6 +121,24 @@ def cmd_settling_slip(args) -> int:
     return 0
 
 
+def cmd_near_wall(args) -> int:
+    import pandas as pd
+
+    from .studies.near_wall import table
+
+    rows = table(args.dirs)
+    df = pd.DataFrame(rows).drop(columns=["box"]).assign(
+        box=["x".join(f"{b:g}" for b in r["box"]) for r in rows])
+    if args.csv:
+        df.to_csv(args.csv, index=False)
+    cols = [c for c in df.columns if c.endswith(("_resolved", "_lubricated", "_exact"))
+            or c.endswith("_error")]
+    with pd.option_context("display.width", 200, "display.max_columns", 40):
+        print(df[["run", "motion", "gap", "cells_per_diameter", "box", "wall_clearance", *cols]]
+              .to_string(index=False, float_format=lambda v: f"{v:.4f}"))
+    return 0
+
+
 def cmd_bench(args) -> int:
     from . import bench
 
@@ -196,6 +214,13 @@ def parser() -> argparse.ArgumentParser:
                              "(docs/validation_ibm.md)")
     ss.add_argument("dir", help="run folder (DIR/run.h5)")
     ss.set_defaults(func=cmd_settling_slip)
+
+    nw = sub.add_parser("near-wall",
+                        help="force and torque coefficients of near-wall runs against the exact "
+                             "Stokes values (docs/validation_near_wall.md)")
+    nw.add_argument("dirs", nargs="+", help="run folders of studies.near_wall scenes")
+    nw.add_argument("--csv", help="also write the table here")
+    nw.set_defaults(func=cmd_near_wall)
 
     b = sub.add_parser("bench", help="benchmarks (print timings, never fail on speed)")
     b.add_argument("what", choices=["fluid-step", "paper-step", "startup", "collisions"])

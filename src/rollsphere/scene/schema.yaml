@@ -236,11 +236,17 @@ properties:
       mu_s: {description: "static friction coefficient (1000: no slip)", type: number, minimum: 0, maximum: 1000, default: 0.8}
       mu_k: {description: "kinetic friction coefficient, at most mu_s", type: number, minimum: 0, maximum: 1000, default: 0.15}
       zeta_min: {description: "roughness, in units of R_p", type: number, exclusiveMinimum: 0, maximum: 0.5, default: 3.0e-3}
-      lubrication_range: {description: "in grid spacings: the gap below which the grid is taken not to resolve the film (normal and tangential lubrication act inside it)", type: number, minimum: 0, maximum: 10, default: 2.0}
+      lubrication_range: {description: "in grid spacings: the range of the normal lubrication [B17]", type: number, minimum: 0, maximum: 10, default: 2.0}
       tangential_lubrication:
-        description: "paper Eq. 4 F_lt: the log-singular Stokes resistance to sliding and rolling near contact (sphere-wall [GCB67], sphere-sphere [JO84]) for the part of the film the grid does not resolve, force and torque, below lubrication_range (docs/methods.md §6)"
+        description: "paper Eq. 4 F_lt: the log-singular Stokes resistance to sliding and rolling near contact (sphere-wall [GCB67a], sphere-sphere [JO84]) for the part of the film the grid does not resolve, force and torque, below tangential_range (docs/methods.md §6)"
         type: boolean
         default: true
+      tangential_range:
+        description: "in grid spacings: the resolved gap zeta_res of the tangential lubrication, below which the grid is taken not to resolve the film's resistance to sliding and rolling (calibrated by the near-wall validation, docs/validation_near_wall.md)"
+        type: number
+        minimum: 0
+        maximum: 10
+        default: 2.0
       contact_steps: {description: "T_c / dt", type: number, minimum: 1, maximum: 1000, default: 10}
       st_crit: {type: number, minimum: 0, default: 5.0}
       substeps:

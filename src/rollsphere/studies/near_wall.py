@@ -24,6 +24,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ..analysis.exact import sphere_wall_resistance
 
 SPEED = 0.01       # U (translation) and W a (rotation)
@@ -64,9 +66,41 @@ def scene(motion: str, gap: float, cells_per_diameter: float, box=(4.0, 4.0, 4.0
     }
 
 
+def steady_value(t, f, spacing: float = 1.0) -> float:
+    """The steady limit of a history f(t) that decays geometrically (the slowest viscous mode):
+    Aitken's delta-squared extrapolation of the samples at t_end - 2 spacing, t_end - spacing and
+    t_end; the last value when the differences do not shrink. On the translating sphere at 12 cells
+    per diameter in a 4 x 8 x 4 D box (slowest time about 6.5 a^2/nu) it gives at t = 4 the value
+    at t = 12 to 7e-4, at t = 6 to 1e-6 (docs/validation_near_wall.md)."""
+    t, f = np.asarray(t, float), np.asarray(f, float)
+    i = [int(np.argmin(np.abs(t - (t[-1] - k * spacing)))) for k in (2, 1, 0)]
+    a, b, c = f[i[0]], f[i[1]], f[i[2]]
+    d1, d2 = b - a, c - b
+    if d1 == d2 or abs(d2) >= abs(d1) or d1 * d2 <= 0:
+        return float(c)
+    return float(c - d2 * d2 / (d2 - d1))
+
+
+def steady_summary(summary: dict, history: dict) -> dict:
+    """summary.json of a near-wall run with the first particle's resolved force and torque (and
+    the lubricated ones) replaced by their steady limits from the history (``steady_value``)."""
+    out = {**summary, "particles": [dict(p) for p in summary["particles"]]}
+    p = out["particles"][0]
+    t = history["time"]
+    fh = [steady_value(t, history["force_hydro"][:, 0, d]) for d in range(3)]
+    th = [steady_value(t, history["torque_hydro"][:, 0, d]) for d in range(3)]
+    fl, tl = p.get("force_lubrication_model", [0.0] * 3), p.get("torque_lubrication_model", [0.0] * 3)
+    p.update({"force_hydro": fh, "torque_hydro": th,
+              "force_hydro_lubricated": [a + b for a, b in zip(fh, fl)],
+              "torque_hydro_lubricated": [a + b for a, b in zip(th, tl)]})
+    return out
+
+
 def coefficients(summary: dict) -> dict:
-    """The coefficients of one near-wall run (its summary.json) against [CF03]: for each of the
-    two coefficients of the motion, resolved, lubricated, exact and their relative errors."""
+    """The coefficients of one near-wall run (its summary.json, or ``steady_summary``) against
+    [CF03]: for each of the two coefficients of the motion, resolved, lubricated, exact and their
+    relative errors. The cross coefficient (c_t, f_r) is small; its error is also given relative
+    to the diagonal one (``..._error_of_diagonal``), the size that matters in the resistance."""
     p = summary["particles"][0]
     a, s = RADIUS, SPEED
     gap = p["position"][1] / a - 1.0
@@ -83,6 +117,32 @@ def coefficients(summary: dict) -> dict:
         for name, v in vals.items():
             out[f"{name}_{kind}"] = v
             out[f"{name}_{kind}_error"] = v / exact[name] - 1.0
-    for name in (("f_r", "c_r") if rotating else ("f_t", "c_t")):
+    diag, cross = ("c_r", "f_r") if rotating else ("f_t", "c_t")
+    for name in (diag, cross):
         out[f"{name}_exact"] = exact[name]
+    for kind in ("resolved", "lubricated"):
+        out[f"{cross}_{kind}_error_of_diagonal"] = \
+            (out[f"{cross}_{kind}"] - exact[cross]) / exact[diag]
     return out
+
+
+def table(run_dirs) -> list[dict]:
+    """One row per near-wall run folder: box, cells per diameter, clearance, steps and the
+    coefficients of its steady limit."""
+    import json
+    from pathlib import Path
+
+    from ..io import read_run
+
+    rows = []
+    for d in run_dirs:
+        d = Path(d)
+        summ = json.loads((d / "summary.json").read_text())
+        run = read_run(d / "run.h5")
+        sc = run["scene"]
+        row = {"run": d.name, "cells_per_diameter": 2 * RADIUS / (sc["domain"]["lx"] / sc["grid"]["nx"]),
+               "box": [sc["domain"][k] / (2 * RADIUS) for k in ("lx", "ly", "lz")],
+               "wall_clearance": sc["ibm"]["wall_clearance"], "t_end": summ["time"]}
+        row.update(coefficients(steady_summary(summ, run["particles"])))
+        rows.append(row)
+    return rows

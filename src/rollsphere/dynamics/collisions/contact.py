@@ -12,7 +12,7 @@ import numpy as np
 from ...discrete.geometry import min_image
 from .params import (F_DN, F_DT, F_KN, F_KT, F_STP, F_STQ, F_T0, F_UIN, F_XI, I_P, I_Q,
                      I_SLIDE, I_TOUCH, N_F, N_I, P_DTFAC, P_KAPPA, P_LAMBDA, P_LUB, P_LUBON,
-                     P_LUBTON, P_MUF, P_MUK, P_MUS, P_NSTEPS, P_STCRIT, P_TSTAR, P_ZMIN,
+                     P_LUBT, P_LUBTON, P_MUF, P_MUK, P_MUS, P_NSTEPS, P_STCRIT, P_TSTAR, P_ZMIN,
                      WALL_BOTTOM)
 
 
@@ -121,10 +121,10 @@ def _tangential_half(rp, log_ratio, muf, beta, du0, du1, du2, vp0, vp1, vp2, vq0
 @numba.njit(cache=True)
 def tangential_lubrication(p, q, gap, n0, n1, n2, u, omega, radius, wall_vel, prm, F, T, Fl):
     """F_lt of paper Eq. 4 (docs/methods.md §6) for record (p, q) at gap zeta: the asymptotic
-    resistance less its value at the resolved gap zeta_res = lubrication_range h, i.e.
+    resistance less its value at the resolved gap zeta_res = tangential_range h, i.e.
     L = ln(zeta_res / max(zeta, zeta_min)) (the roughness cap of the normal part, also in contact),
     0 beyond zeta_res. Adds the force to F and Fl (p and, opposite, q) and the torques to T."""
-    zres = prm[P_LUB]
+    zres = prm[P_LUBT]
     rp = radius[p]
     if q >= 0:
         rq = radius[q]

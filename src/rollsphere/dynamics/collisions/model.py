@@ -23,7 +23,7 @@ def _params(scene: dict, h: float) -> CollisionParams:
         gravity=float(np.linalg.norm(scene["gravity"])), e_dry=c["e_dry"],
         poisson_ratio=c["poisson_ratio"], mu_s=c["mu_s"], mu_k=c["mu_k"],
         zeta_min=c["zeta_min"], lubrication_range=c["lubrication_range"],
-        contact_steps=c["contact_steps"], st_crit=c["st_crit"], substeps=tuple(c["substeps"]),
+        tangential_range=c["tangential_range"], contact_steps=c["contact_steps"], st_crit=c["st_crit"], substeps=tuple(c["substeps"]),
         tangential_lubrication=c["tangential_lubrication"])
 
 

@@ -14,7 +14,7 @@ from ...scene.load import schema
 # the collisions section of the scene schema: the one place of the defaults and allowed ranges
 _SCENE = schema()["properties"]["collisions"]["properties"]
 SCENE_KEYS = ("e_dry", "poisson_ratio", "mu_s", "mu_k", "zeta_min", "lubrication_range",
-              "contact_steps", "st_crit", "substeps")  # numbers; then the switch below
+              "tangential_range", "contact_steps", "st_crit", "substeps")  # numbers; then the switch below
 SCENE_SWITCHES = ("tangential_lubrication",)
 
 
@@ -42,8 +42,8 @@ INT_COLUMNS = ("p", "q", "touching", "sliding")
 
 # packed model constants handed to the kernels
 (P_LAMBDA, P_TSTAR, P_KAPPA, P_DTFAC, P_MUS, P_MUK, P_ZMIN, P_LUB, P_MUF, P_NSTEPS, P_STCRIT,
- P_LUBON, P_LUBTON) = range(13)
-N_P = 13
+ P_LUBON, P_LUBTON, P_LUBT) = range(14)
+N_P = 14
 
 
 
@@ -53,7 +53,8 @@ class CollisionParams:
     """Collision-model parameters (docs/methods.md §6; silicate defaults of [B17]).
 
     ``zeta_min`` is a fraction of the particle radius (of the mean radius for a pair),
-    ``lubrication_range`` is in grid spacings ``h``, ``contact_steps`` sets
+    ``lubrication_range`` and ``tangential_range`` (the resolved gaps of the normal and the
+    tangential lubrication) are in grid spacings ``h``, ``contact_steps`` sets
     ``T_c = contact_steps dt`` with dt the fluid time step. ``gravity`` is |g| (only used for the
     resting-contact stiffness floor ``m_p |g| (rest_overlap R_p)^{-3/2}``). ``lubrication=False``
     switches every lubrication force off (dry tests); so does ``mu_f = 0``.
@@ -70,6 +71,7 @@ class CollisionParams:
     mu_k: float = _default("mu_k")
     zeta_min: float = _default("zeta_min")
     lubrication_range: float = _default("lubrication_range")
+    tangential_range: float = _default("tangential_range")
     contact_steps: float = _default("contact_steps")
     st_crit: float = _default("st_crit")
     substeps: tuple = _default("substeps")
@@ -140,14 +142,18 @@ class CollisionParams:
         p[P_STCRIT] = self.st_crit
         lub_on = self.lubrication and self.mu_f > 0.0 and self.lubrication_range > 0.0
         p[P_LUBON] = 1.0 if lub_on else 0.0
-        p[P_LUBTON] = 1.0 if lub_on and self.tangential_lubrication else 0.0
+        p[P_LUBT] = self.tangential_range * self.h
+        lubt_on = (self.lubrication and self.mu_f > 0.0 and self.tangential_range > 0.0
+                   and self.tangential_lubrication)
+        p[P_LUBTON] = 1.0 if lubt_on else 0.0
         return p
 
     @property
     def reach(self) -> float:
-        """The gap within which a pair or wall has a record: the lubrication range (0 without
-        lubrication: only contacts)."""
-        return self.lubrication_range * self.h if self.packed()[P_LUBON] > 0 else 0.0
+        """The gap within which a pair or wall has a record: the larger lubrication range of the
+        two that act (0 without lubrication: only contacts)."""
+        p = self.packed()
+        return max(p[P_LUB] if p[P_LUBON] > 0 else 0.0, p[P_LUBT] if p[P_LUBTON] > 0 else 0.0)
 
 
 def _fit_lambda(e_dry: float) -> float:
