@@ -246,7 +246,7 @@ properties:
         type: number
         minimum: 0
         maximum: 10
-        default: 2.0
+        default: 0.5
       contact_steps: {description: "T_c / dt", type: number, minimum: 1, maximum: 1000, default: 10}
       st_crit: {type: number, minimum: 0, default: 5.0}
       substeps:
