@@ -64,6 +64,11 @@ def particle_summary(sim) -> list:
              "force_ibm": f["force_ibm"][n].tolist(), "force_inner": f["force_inner"][n].tolist(),
              "force_collision": f["force_collision"][n].tolist(),
              "torque_collision": f["torque_collision"][n].tolist(),
+             "force_collision_lubrication": f["force_collision_lubrication"][n].tolist(),
+             # the fluid's force with the modelled films (normal and tangential lubrication):
+             # the grid resolves a share of it that grows with resolution, the sum converges
+             "force_hydro_with_film": (f["force_hydro"][n]
+                                       + f["force_collision_lubrication"][n]).tolist(),
              "first_contact": first_contact(sim, n), "rolling": rolling[n]} for n in range(p.n)]
     if not p.free.all():  # fixed and prescribed particles: what F_lt would add (validation)
         fl, tl = wall_lubrication_model(sim.scene, p, sim.grid.dx)
