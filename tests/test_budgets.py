@@ -74,11 +74,15 @@ def test_paper_scene_budgets_close(tmp_path):
     assert np.abs(t["eq10_step"]["residual"]).max() < 1e-12
     assert np.abs(t["eq15_step"]["residual"]).max() < 1e-12
     assert np.abs(t["eq10_step"]["particle"]).max() > 0.05  # the sphere carries real stress
-    # Eq. 16 closes at the bottom wall (3.7e-7 measured: the phi-weighted stress on the wall row,
-    # where the resting sphere cuts the wall, is in Eq. 10 only) and above the particle layer
-    # (round-off, 3.2e-15): both follow from Eq. 10's identity and the kernel's unit integral
+    # Eq. 16 closes at the bottom wall up to the phi-weighted viscous stress on the wall row,
+    # where the resting sphere cuts the wall, which is in Eq. 10 only (-3.7e-6 measured with the
+    # tangential lubrication, -3.7e-7 without it: the flow under the sphere differs) and above the
+    # particle layer (round-off, 3.2e-15): both follow from Eq. 10's identity and the kernel's unit
+    # integral
     e16 = t["eq16"]
-    assert abs(e16["gap_unsteady"].iloc[0]) < 1.2e-6
+    wall_row = t["eq10_step"]["particle_viscous"].iloc[0]
+    assert abs(e16["gap_unsteady"].iloc[0] - wall_row) < 1e-12
+    assert abs(wall_row) < 1e-5
     assert np.abs(e16["gap_unsteady"][e16["y_over_ly"] > 0.6]).max() < 1e-12
     # the coarse-grained collision force integrates to the force itself (C(0) = 1)
     L = budgets.load_run(tmp_path)["ledger"]
