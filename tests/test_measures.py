@@ -12,22 +12,22 @@ from rollsphere.scene import resolve
 from rollsphere.dynamics.simulation import Simulation
 
 
-DELTA = 1e-4  # the overlap the contact leaves: the gap is -DELTA d when the sphere lifts off
+DELTA = 1e-3  # the overlap the contact leaves: the gap is -DELTA d when the sphere lifts off
 
 
 def bounce(e, g=1.0, d=1.0, v0=1.0, n=20001):
-    """A point falling at v0 from gap 0.5 d onto the wall under gravity g, leaving it with e times
+    """A point falling at v0 from gap 0.6 d onto the wall under gravity g, leaving it with e times
     its impact speed from the overlap -DELTA d (an instantaneous contact), sampled at n times: the
     exact reference."""
-    # fall: gap(t) = 0.5 d - v0 t - g t^2 / 2 until it closes
-    t_hit = (-v0 + math.sqrt(v0 * v0 + g * d)) / g
+    # fall: gap(t) = 0.6 d - v0 t - g t^2 / 2 until it closes
+    t_hit = (-v0 + math.sqrt(v0 * v0 + 1.2 * g * d)) / g
     u_hit = v0 + g * t_hit
     u_out = e * u_hit
     t_top = u_out / g
     t = np.linspace(0.0, t_hit + 3 * t_top, n)
     fall = t <= t_hit
     s = t - t_hit
-    gap = np.where(fall, 0.5 * d - v0 * t - 0.5 * g * t * t, -DELTA * d + u_out * s - 0.5 * g * s * s)
+    gap = np.where(fall, 0.6 * d - v0 * t - 0.5 * g * t * t, -DELTA * d + u_out * s - 0.5 * g * s * s)
     v = np.where(fall, -v0 - g * t, u_out - g * s)
     return t, gap, v, t_hit, u_out, t_top
 
@@ -37,9 +37,11 @@ def test_wall_impact_of_a_ballistic_bounce():
     t, gap, v, t_hit, u_out, t_top = bounce(e, g, d)
     t_ref = math.sqrt(d / g)
     m = measures.wall_impact(t, gap, v, d, t_ref)
-    # the speeds at 0.1 d: sqrt(v0^2 + 2 g 0.4 d) falling, sqrt(u_out^2 - 2 g (0.1 + DELTA) d) rising
-    e01 = math.sqrt(u_out ** 2 - 2 * g * (0.1 + DELTA) * d) / math.sqrt(1.0 + 0.8 * g * d)
-    assert m["e_0.1D"] == pytest.approx(e01, rel=1e-6)
+    # e_0.1D: the rising speed at 0.1 d, sqrt(u_out^2 - 2 g (0.1 + DELTA) d), over the falling speed
+    # at 0.5 d, sqrt(v0^2 + 2 g 0.1 d); e_0.1D_local: over the falling speed at 0.1 d, sqrt(v0^2 + 2 g 0.5 d)
+    u01_out = math.sqrt(u_out ** 2 - 2 * g * (0.1 + DELTA) * d)
+    assert m["e_0.1D"] == pytest.approx(u01_out / math.sqrt(1.0 + 0.2 * g * d), rel=1e-6)
+    assert m["e_0.1D_local"] == pytest.approx(u01_out / math.sqrt(1.0 + 1.0 * g * d), rel=1e-6)
     height = u_out ** 2 / (2 * g) - DELTA * d
     assert m["rebound_height_over_D"] == pytest.approx(height / d, rel=1e-6)
     assert m["peak_time_over_tref"] == pytest.approx(t_top / t_ref, abs=2 * (t[1] - t[0]))
@@ -49,6 +51,8 @@ def test_wall_impact_of_a_ballistic_bounce():
     # no rebound above 0.1 d, and a trajectory that never reaches the wall
     t, gap, v, *_ = bounce(0.2, g, d)
     assert measures.wall_impact(t, gap, v, d, t_ref)["e_0.1D"] == 0.0
+    # started below 0.5 d: no nominal approach speed, e_0.1D not measured (NaN)
+    assert math.isnan(measures.wall_impact(t, gap - 0.2 * d, v, d, t_ref)["e_0.1D"])
     assert measures.wall_impact(t, gap + 1.0, v, d, t_ref) == {}
 
 

@@ -15,9 +15,12 @@ Measured quantities (``measure``):
   sphere, i.e. about this one).
 * ``u_out``: the largest rebound speed (step ends) after the contact started; ``e_contact`` = u_out/u_in
   (the definition of the issue), ``e_max`` = u_out/u_app.
-* ``e_0.1D``: the rebound speed when the gap rises through 0.1 D_p over the approach speed when it fell
-  through 0.1 D_p (0 if the sphere does not rise that far). This is what a camera that does not
-  resolve the lubrication film measures, and what we compare with the experiments.
+* ``e_0.1D``: the rebound speed when the gap rises through 0.1 D_p over the nominal approach speed
+  u_app (0 if the sphere does not rise that far): the experiments' definition ([G02] read the
+  rebound speed at about 0.1 D_p and divide by their approach speed u_in), what we compare with the
+  experiments and the fit [L05].
+* ``e_0.1D_local`` (a record): the same rebound speed over the approach speed when the gap fell
+  through 0.1 D_p, the definition used before issue 13 (larger by u_app/u_0.1D, 1.08 at St = 27).
 * ``rebound_height_over_D``, ``peak_time_over_tref``: largest gap after the first contact, / D_p, and
   the time from the contact start to it, / sqrt(D_p/g).
 
@@ -51,7 +54,7 @@ except ImportError:  # a bare checkout without the installed package
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from rollsphere.analysis.measures import crossing as _crossing  # noqa: E402
-from rollsphere.scene import read_scene_file, resolve  # noqa: E402
+from rollsphere.scene import apply_override, parse_override, read_scene_file, resolve  # noqa: E402
 from rollsphere.dynamics.simulation import Simulation  # noqa: E402
 
 SCENES = Path(__file__).resolve().parents[1] / "config" / "scenes" / "validation"
@@ -63,10 +66,14 @@ def legendre_fit(st: float) -> float:
     return E_DRY * math.exp(-35.0 / st)
 
 
-def load(name: str, cells_per_diameter: float | None = None) -> dict:
+def load(name: str, cells_per_diameter: float | None = None, overrides=()) -> dict:
+    """The scene ``wet_impact_<name>.yaml``, optionally at another resolution and with ``--set``
+    style overrides (``key.path=value`` strings, e.g. ``collisions.zeta_min=0.01``)."""
     raw = read_scene_file(SCENES / f"wet_impact_{name}.yaml")
     if cells_per_diameter is not None:
         raw["grid"] = {"cells_per_diameter": cells_per_diameter}
+    for item in overrides:
+        apply_override(raw, *parse_override(item))
     return resolve(raw)
 
 
@@ -117,7 +124,9 @@ def measure(scene: dict, wall_limit: float = 300.0) -> dict:
     k = int(np.argmax(ga))
     out.update(
         e_contact=u_out / u_in, e_max=u_out / u_app,
-        e_01=(u_01_out / u_01_in) if u_01_out is not None else 0.0,
+        e_01=(u_01_out / u_app) if u_01_out is not None else 0.0,
+        e_01_local=(u_01_out / u_01_in) if u_01_out is not None else 0.0,
+        u_01_in=u_01_in, u_01_out=u_01_out if u_01_out is not None else 0.0,
         rebound_height_over_D=max(float(ga[k]), 0.0) / D,
         peak_time_over_tref=(ta[k] - t_c) / t_ref if peak_passed else float("nan"),
         min_gap_over_D=float(gaps.min()) / D)
@@ -128,7 +137,7 @@ def measure(scene: dict, wall_limit: float = 300.0) -> dict:
     return out
 
 
-QUANTITY = {"e_0.1D": "e_01", "e_contact": "e_contact", "rebound_height_over_D": "rebound_height_over_D",
+QUANTITY = {"e_0.1D": "e_01", "e_0.1D_local": "e_01_local", "e_contact": "e_contact", "rebound_height_over_D": "rebound_height_over_D",
             "peak_time_over_tref": "peak_time_over_tref", "gap_over_D_at_0.5tref": "gap_over_D_at_0.5tref"}
 
 
@@ -169,8 +178,9 @@ def test_low_stokes_no_rebound(coarse):
 
 def test_high_stokes_rebound_gondret_152(coarse):
     """Gondret's St = 152 case (rho_p/rho_f, Re and Froude number matched). [G02]'s trajectory gives
-    e_0.1D = 0.84 +- 0.03 (reading); measured 0.823 at 12 and 0.820 at 16 cells per diameter (0.814
-    and 0.815 at 12 and 24 in a first series): tolerance 0.06 = reading 0.03 + resolution and box 0.03.
+    e_0.1D = 0.84 +- 0.03 (reading); measured 0.794 at 12 and 0.798 at 16 cells per diameter (over the
+    approach speed at 0.5 D_p; 0.819 and 0.821 over the speed at 0.1 D_p, the definition before issue 13):
+    tolerance 0.06 = reading 0.03 + resolution and box 0.03.
     Against the fit [L05] the tolerance is the fit's own distance from [G02]'s trajectory here, 0.07."""
     r = coarse("st152")
     assert 130 < r["St_app"] < 160, r
@@ -184,9 +194,11 @@ def test_high_stokes_rebound_gondret_152(coarse):
 
 
 def test_rebound_rises_with_stokes(coarse):
-    """Gondret's St = 27 case: a rebound, weaker than at St = 152. e_0.1D = 0.384 at 12 and 0.373 at
-    16 cells per diameter; [G02]: 0.38 +- 0.03 (reading). Tolerance 0.05 = reading 0.03 + resolution
-    0.02 (0.34, 0.356, 0.360 at 12, 16, 24 cells per diameter in a 4 D_p box)."""
+    """Gondret's St = 27 case: a rebound, weaker than at St = 152. e_0.1D = 0.340 at 12 and 0.348 at
+    16 cells per diameter with the scene's forcing (0.381 at 16 with the default forcing and the
+    zeta_min calibrated for it, docs/validation_wet_impact.md); [G02]: 0.38 +- 0.03 (reading).
+    Tolerance 0.05 = reading 0.03 + resolution 0.02 (0.34, 0.356, 0.360 at 12, 16, 24 cells per
+    diameter in a 4 D_p box, an earlier series over the speed at 0.1 D_p)."""
     r27, r152 = coarse("st27"), coarse("st152")
     assert 20 < r27["St_app"] < 30, r27
     assert abs(r27["e_01"] - 0.38) <= 0.05, r27
@@ -196,22 +208,33 @@ def test_rebound_rises_with_stokes(coarse):
 
 # ----------------------------------------------------------------------------- the full cases
 def main(argv):
-    """python tests/test_validation_wet_impact.py [NAME ...]: run the full cases (16 cells per D) and
-    print the table of docs/validation_wet_impact.md and every validation entry."""
-    names = argv or ["st8", "st16", "st27", "st42", "st86", "st152", "st500"]
+    """python tests/test_validation_wet_impact.py [--cells N] [--set KEY.PATH=VALUE ...] [NAME ...]:
+    run the full cases (the scenes' 16 cells per D unless --cells) and print the table of
+    docs/validation_wet_impact.md and every validation entry."""
+    import argparse
+
+    ap = argparse.ArgumentParser(prog="test_validation_wet_impact.py")
+    ap.add_argument("names", nargs="*", metavar="NAME", help="st8 st16 st27 st42 st86 st152 st500 (default all)")
+    ap.add_argument("--cells", type=float, default=None, help="cells per diameter (default: the scene's)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY.PATH=VALUE",
+                    help="scene override (repeatable), e.g. --set collisions.zeta_min=0.01")
+    ap.add_argument("--wall-limit", type=float, default=1800.0, help="wall seconds per case (default 1800)")
+    args = ap.parse_args(argv)
+    names = args.names or ["st8", "st16", "st27", "st42", "st86", "st152", "st500"]
     results = []
     for name in names:
-        scene = load(name)
-        res = measure(scene)
+        scene = load(name, args.cells, args.set)
+        res = measure(scene, wall_limit=args.wall_limit)
         results.append((scene, res))
         print(f"{name}: {res['steps']} steps, {res['wall_s']:.1f} s", flush=True)
     print()
-    print("| case | rho_p/rho_f | St_app | St_in | e_contact | e_max | e_0.1D | fit [L05] | rebound height / D |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| case | rho_p/rho_f | St_app | St_in | e_contact | e_max | e_0.1D | e_0.1D_local | fit [L05] | "
+          "rebound height / D |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for scene, r in results:
         print(f"| {r['name']} | {r['rho_ratio']:.3g} | {r['St_app']:.1f} | {r['St_in']:.2f} | "
-              f"{r['e_contact']:.3f} | {r['e_max']:.3f} | {r['e_01']:.3f} | {legendre_fit(r['St_app']):.3f} | "
-              f"{r['rebound_height_over_D']:.4f} |")
+              f"{r['e_contact']:.3f} | {r['e_max']:.3f} | {r['e_01']:.3f} | {r['e_01_local']:.3f} | "
+              f"{legendre_fit(r['St_app']):.3f} | {r['rebound_height_over_D']:.4f} |")
     print()
     failed = 0
     for scene, r in results:

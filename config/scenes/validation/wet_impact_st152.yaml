@@ -38,7 +38,7 @@ validation:
     tolerance: 0.07
     relative: false
     source: "Legendre et al. (2005, 2006) fit e/e_dry = exp(-35/St) of the data of Gondret et al. (2002) and Joseph et al. (2001), e_dry = 0.97"
-    note: "e at 0.1 D_p: rebound speed when the gap rises through 0.1 D_p over the approach speed when it falls through 0.1 D_p; tolerance = the fit's distance from Gondret's own St = 27 / 152 trajectories"
+    note: "e at 0.1 D_p as the experiments define it: rebound speed when the gap rises through 0.1 D_p over the approach speed when it falls through 0.5 D_p (before the wall is felt); tolerance = the fit's distance from Gondret's own St = 27 / 152 trajectories"
   - quantity: e_contact
     value: 0.97
     tolerance: 0.04

@@ -5,9 +5,12 @@ settling along x in a periodic box (docs/validation_ibm.md, case 2).
 Wall impact, from the particle history (``output.history_every: 1`` resolves it), with the gap
 y_p - R_p to the bottom wall, t_ref = sqrt(D_p/|g|) and t_c the time the gap first closes:
 
-* ``e_0.1D``: the upward speed where the gap rises through 0.1 D_p over the downward speed where it
-  fell through it (0 when it does not rise that far): what a camera that does not resolve the
-  lubrication film measures;
+* ``e_0.1D``: the upward speed where the gap rises through 0.1 D_p over the nominal approach speed,
+  the downward speed where the gap fell through 0.5 D_p, before the wall is felt (0 when it does not
+  rise through 0.1 D_p; not measured when the run starts below 0.5 D_p): the definition of the
+  experiments (Gondret et al. 2002: rebound speed read at 0.1 D_p over the approach speed u_in);
+* ``e_0.1D_local``: the same rebound speed over the downward speed where the gap fell through
+  0.1 D_p (the definition used before issue 13; it is larger by u_app/u_0.1D, about 8 % at St = 27);
 * ``rebound_height_over_D``: the largest gap after t_c up to the first rebound peak, / D_p;
   ``peak_time_over_tref``: (time of that peak - t_c) / t_ref (NaN without a peak);
 * ``gap_over_D_at_0.5tref``, ``gap_over_D_at_1tref``: the gap at t_c + 0.5 and 1 t_ref, / D_p.
@@ -57,10 +60,12 @@ def wall_impact(t, gap, v, diameter, t_ref) -> dict:
             peak = i if ga[i] >= ga[i - 1] else i - 1
             break
     upto = slice(0, peak + 1) if peak is not None else slice(None)
+    _, u_app = crossing(t, gap, v, 0.5 * diameter, rising=False)
     _, u_01_in = crossing(t, gap, v, 0.1 * diameter, rising=False)
     _, u_01_out = crossing(ta, ga, va, 0.1 * diameter, rising=True)
     out = {
-        "e_0.1D": float(u_01_out / u_01_in) if u_01_out is not None and u_01_in else 0.0,
+        "e_0.1D": (float(u_01_out / u_app) if u_01_out is not None else 0.0) if u_app else math.nan,
+        "e_0.1D_local": float(u_01_out / u_01_in) if u_01_out is not None and u_01_in else 0.0,
         "rebound_height_over_D": max(float(ga[upto].max()), 0.0) / diameter,
         "peak_time_over_tref": float((ta[peak] - t_c) / t_ref) if peak is not None else math.nan,
     }
