@@ -16,8 +16,10 @@ particles:
     velocity: [0.0, -1.0, 0.0]
     angular_velocity: [0.0, 0.0, 0.0]
     motion: free
-ibm: {forcing: loops}          # as in [B17], whose calibration of zeta_min this model takes over
-                              # (docs/validation_wet_impact.md: the converged forcing changes e)
+ibm: {forcing: loops}          # as in [B17], whose calibration of zeta_min this model takes over. With the
+                              # default forcing (cg here) zeta_min = 5.7e-3 R_p matches Gondret's St = 27 case,
+                              # but 4 of the 21 wet-impact entries then fail (docs/validation_wet_impact.md,
+                              # "The default forcing and the calibration of zeta_min"): kept on the loops
 collisions: {}                # silicate defaults of [B17]: e_dry = 0.97, zeta_min = 3e-3 R_p, St_crit = 5
 time: {t_end: 5.0, cfl: 0.5}
 output: {history_every: 1}
