@@ -58,12 +58,16 @@ def test_held_bulk_velocity_and_the_lubrication_model_below_the_resolved_gap():
 
 
 def test_rotating_sphere_torque_at_one_radius_from_the_wall():
-    """c_r at delta/a = 1, 12 cells per diameter, box 4 x 4 x 4 D, steady by t = 2: measured
-    1.2332 against 1.0418 of [CF03] (+18 %: the forcing band makes the sphere look larger by about
-    h/2, and the torque goes as a^3; it falls with h, docs/validation_near_wall.md). The test
-    allows 25 %: it catches a wrong sign, a missing torque or a box effect of the wrong size."""
+    """c_r at delta/a = 1, 12 cells per diameter, box 4 x 4 x 4 D, steady by t = 2, against 1.0418
+    of [CF03]: with the markers retracted by 0.3 h (the paper scene's IBM) 1.0598 (+1.7 %), on the
+    surface 1.2330 (+18 %: the forcing band makes the sphere look larger by about h/2 and the torque
+    goes as a^3). The test allows 4 % with the retraction and asks the surface markers to be worse
+    than 10 %: it catches a wrong sign, a missing torque, a lost retraction."""
     raw = near_wall.scene("rotation", 1.0, 12, t_end=2.0, dt=0.02)
     _, s = run(raw, 100)
     c = near_wall.coefficients(s)
     assert c["c_r_exact"] == pytest.approx(1.041784, rel=1e-5)
-    assert 0.0 < c["c_r_resolved_error"] < 0.25
+    assert abs(c["c_r_resolved_error"]) < 0.04
+    raw = near_wall.scene("rotation", 1.0, 12, t_end=2.0, dt=0.02, marker_retraction=0.0)
+    _, s = run(raw, 100)
+    assert near_wall.coefficients(s)["c_r_resolved_error"] > 0.10

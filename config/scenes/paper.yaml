@@ -15,7 +15,10 @@ particles:
     velocity: fluid
     angular_velocity: fluid
     motion: free
-ibm: {forcing: auto, forcing_loops: 2, inner_fluid: integrated}   # auto: cg here (rho_p/rho_f >= 1.5)
+# auto: cg here (rho_p/rho_f >= 1.5). Markers retracted by 0.3 h [B12]: chosen by the near-wall
+# validation (docs/validation_near_wall.md): on the surface the sphere looks larger by about h/2 (c_r
+# +8 % at 24 cells per diameter, f_t +7.6 % at delta/a = 0.1), retracted the errors are 0.0 % and -3 %.
+ibm: {forcing: auto, forcing_loops: 2, inner_fluid: integrated, marker_retraction: 0.3}
 time: {t_end: 2.5, unit: t_ref, cfl: 0.5}
 output: {snapshots: [], checkpoint_every: 100}
 budgets: {enabled: true, window_steps: 1}

@@ -134,7 +134,8 @@ def cmd_near_wall(args) -> int:
     cols = [c for c in df.columns if c.endswith(("_resolved", "_lubricated", "_exact"))
             or c.endswith("_error")]
     with pd.option_context("display.width", 200, "display.max_columns", 40):
-        print(df[["run", "motion", "gap", "cells_per_diameter", "box", "wall_clearance", *cols]]
+        print(df[["run", "motion", "gap", "cells_per_diameter", "box", "wall_clearance",
+                  "marker_retraction", *cols]]
               .to_string(index=False, float_format=lambda v: f"{v:.4f}"))
     return 0
 

@@ -34,8 +34,10 @@ MOTIONS = ("translation", "rotation")
 
 
 def scene(motion: str, gap: float, cells_per_diameter: float, box=(4.0, 4.0, 4.0),
-          wall_clearance: float = 1.5, t_end: float = 4.0, dt: float = 0.02) -> dict:
-    """The raw scene (before ``scene.resolve``) of one near-wall case; gap = delta / a."""
+          wall_clearance: float = 1.5, marker_retraction: float = 0.3, t_end: float = 4.0,
+          dt: float = 0.02) -> dict:
+    """The raw scene (before ``scene.resolve``) of one near-wall case; gap = delta / a. The IBM
+    as in the paper scene (markers retracted by 0.3 h, the wall clearance 1.5 h)."""
     if motion not in MOTIONS:
         raise ValueError(f"motion = {motion!r} must be one of {', '.join(MOTIONS)}")
     if not gap > 0:
@@ -60,7 +62,7 @@ def scene(motion: str, gap: float, cells_per_diameter: float, box=(4.0, 4.0, 4.0
         "initial": {"flow": "laminar"},
         "particles": [{"diameter": 2 * RADIUS, "density_ratio": 1.0,
                        "position_in_diameters": [lx / 2, y, lz / 2], **part}],
-        "ibm": {"wall_clearance": wall_clearance},
+        "ibm": {"wall_clearance": wall_clearance, "marker_retraction": marker_retraction},
         "time": {"t_end": t_end, "dt": dt},
         "output": {"history_every": 10},
     }
@@ -142,7 +144,9 @@ def table(run_dirs) -> list[dict]:
         sc = run["scene"]
         row = {"run": d.name, "cells_per_diameter": 2 * RADIUS / (sc["domain"]["lx"] / sc["grid"]["nx"]),
                "box": [sc["domain"][k] / (2 * RADIUS) for k in ("lx", "ly", "lz")],
-               "wall_clearance": sc["ibm"]["wall_clearance"], "t_end": summ["time"]}
+               # runs older than the key had the default clearance
+               "wall_clearance": sc["ibm"].get("wall_clearance", 1.5),
+               "marker_retraction": sc["ibm"]["marker_retraction"], "t_end": summ["time"]}
         row.update(coefficients(steady_summary(summ, run["particles"])))
         rows.append(row)
     return rows
