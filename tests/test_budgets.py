@@ -76,7 +76,8 @@ def test_paper_scene_budgets_close(tmp_path):
     assert np.abs(t["eq10_step"]["particle"]).max() > 0.05  # the sphere carries real stress
     # Eq. 16 closes at the bottom wall up to the phi-weighted viscous stress on the wall row,
     # where the resting sphere cuts the wall, which is in Eq. 10 only (-3.7e-6 measured with the
-    # tangential lubrication, -3.7e-7 without it: the flow under the sphere differs) and above the
+    # tangential lubrication, -3.7e-7 without it, -3.0e-5 with the markers retracted by 0.3 h: the
+    # flow under the sphere differs) and above the
     # particle layer (round-off, 3.2e-15): both follow from Eq. 10's identity and the kernel's unit
     # integral
     e16 = t["eq16"]

@@ -15,10 +15,11 @@ particles:
     velocity: fluid
     angular_velocity: fluid
     motion: free
-# auto: cg here (rho_p/rho_f >= 1.5). Markers retracted by 0.3 h [B12]: chosen by the near-wall
-# validation (docs/validation_near_wall.md): on the surface the sphere looks larger by about h/2 (c_r
-# +8 % at 24 cells per diameter, f_t +7.6 % at delta/a = 0.1), retracted the errors are 0.0 % and -3 %.
-ibm: {forcing: auto, forcing_loops: 2, inner_fluid: integrated, marker_retraction: 0.3}
+ibm: {forcing: auto, forcing_loops: 2, inner_fluid: integrated}   # auto: cg here (rho_p/rho_f >= 1.5)
+# Markers on the surface. The near-wall validation favours retracting them by 0.3 h [B12]
+# (docs/validation_near_wall.md: c_r at delta/a = 1 +8.1 % on the surface, 0.0 % retracted, at 24
+# cells per diameter); the budget checks and the workflow's expected orders were measured with
+# surface markers and are not yet re-derived for it: --set ibm.marker_retraction=0.3 to try it.
 time: {t_end: 2.5, unit: t_ref, cfl: 0.5}
 output: {snapshots: [], checkpoint_every: 100}
 budgets: {enabled: true, window_steps: 1}
