@@ -60,13 +60,17 @@ def test_quick_figures_exist(quick):
 # the test accepts (3 x the distance of the measured order from the expected one):
 # - space: the top-wall stress, far from the particle, converges as the channel solver does, at
 #   second order (measured 2.12 through 8, 10, 12 cells per diameter);
-# - time: the hydrodynamic force at t = 0.1 t_ref is dominated by the impulsive start, whose
-#   force ~ t^(-1/2) integrated with equal steps has an error ~ dt^(1/2)
-#   (docs/ibm_time_accuracy.md §1; measured 0.60).
+# - time: none at present. Without the tangential lubrication the hydrodynamic force at t = 0.1
+#   t_ref was dominated by the impulsive start, whose force ~ t^(-1/2) integrated with equal steps has
+#   an error ~ dt^(1/2) (docs/ibm_time_accuracy.md §1; measured 0.60). With F_lt on (issue 13) the
+#   sphere's start is damped by the film and the measured orders are 4.3 (F_hx) and 1.4 (F_hx_film):
+#   no longer the start singularity, and not yet an order to expect; F_hx is still checked to
+#   converge monotonically.
 # The other quantities at 6-12 cells per diameter and t = 0.1 t_ref are not in their asymptotic
 # range (the particle's oscillate between levels; the top-wall stress in time changes by 2e-5 per
 # halving, at the level of the start-up error): only their kind is checked.
-EXPECTED_ORDERS = {"space": {"tau_top": (2.0, 1.64, 2.36)}, "time": {"F_hx": (0.5, 0.2, 0.8)}}
+EXPECTED_ORDERS = {"space": {"tau_top": (2.0, 1.64, 2.36)}, "time": {}}
+MONOTONE = {"space": ["tau_top"], "time": ["F_hx"]}
 
 
 @pytest.mark.slow
@@ -88,6 +92,8 @@ def test_quick_convergence_tables_are_sane(quick):
         monotone = orders[orders["kind"] == "monotone"]
         assert monotone["order"].map(lambda p: math.isfinite(p) and p > 0).all()
         by_q = orders.set_index("quantity")
+        for q in MONOTONE[sweep]:
+            assert by_q.loc[q]["kind"] == "monotone", (sweep, q, by_q.loc[q]["kind"])
         for q, (_, lo, hi) in EXPECTED_ORDERS[sweep].items():
             row = by_q.loc[q]
             assert row["kind"] == "monotone", (sweep, q, row["kind"])
