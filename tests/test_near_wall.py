@@ -71,3 +71,19 @@ def test_rotating_sphere_torque_at_one_radius_from_the_wall():
     raw = near_wall.scene("rotation", 1.0, 12, t_end=2.0, dt=0.02, marker_retraction=0.0)
     _, s = run(raw, 100)
     assert near_wall.coefficients(s)["c_r_resolved_error"] > 0.10
+
+
+def test_table_of_run_folders_and_the_command(tmp_path):
+    """`rollsphere near-wall DIR` reads a finished run (summary.json, run.h5) and prints the
+    coefficients of its steady limit; the table row carries the set-up."""
+    from rollsphere.cli import main
+
+    raw = near_wall.scene("translation", 0.1, 8, box=(2.5, 2.5, 2.5), t_end=0.16, dt=0.02)
+    raw["output"] = {"history_every": 1}
+    Simulation(resolve(raw)).run(tmp_path / "run", progress=False)
+    (row,) = near_wall.table([tmp_path / "run"])
+    assert row["motion"] == "translation" and row["cells_per_diameter"] == pytest.approx(8)
+    assert row["box"] == [2.5, 2.5, 2.5] and row["marker_retraction"] == 0.3
+    assert row["f_t_resolved"] > 0 and math.isfinite(row["f_t_lubricated_error"])
+    assert main(["near-wall", str(tmp_path / "run"), "--csv", str(tmp_path / "t.csv")]) == 0
+    assert (tmp_path / "t.csv").read_text().startswith("run,")

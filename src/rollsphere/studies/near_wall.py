@@ -22,11 +22,14 @@ tangential lubrication F_lt that the collision model would apply at that gap
 """
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 
 from ..analysis.exact import sphere_wall_resistance
+from ..io import read_run
 
 SPEED = 0.01       # U (translation) and W a (rotation)
 RADIUS = 0.5
@@ -131,11 +134,6 @@ def coefficients(summary: dict) -> dict:
 def table(run_dirs) -> list[dict]:
     """One row per near-wall run folder: box, cells per diameter, clearance, steps and the
     coefficients of its steady limit."""
-    import json
-    from pathlib import Path
-
-    from ..io import read_run
-
     rows = []
     for d in run_dirs:
         d = Path(d)
