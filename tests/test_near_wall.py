@@ -7,7 +7,6 @@ O'Neill 1963), in ``analysis.exact.sphere_wall_resistance``.
 """
 import math
 
-import numpy as np
 import pytest
 
 from rollsphere.scene import SceneError, resolve
