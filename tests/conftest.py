@@ -1,10 +1,11 @@
-import numba
 import pytest
 
 from workflow_support import copy_workflow, snakemake
 
-# Parallel reductions differ in the last digits between thread counts: pin it for every test.
-numba.set_num_threads(1)
+from rollsphere.discrete.threads import set_threads
+
+# One thread (and so the serial kernels) for every test unless a test asks for more.
+set_threads(1)
 
 
 @pytest.fixture

@@ -37,6 +37,16 @@ def test_run_writes_outputs_and_summary(tmp_path, capsys):
         assert key in summ
     assert summ["time"] == pytest.approx(0.05, rel=1e-14)
     assert summ["steps"] == 5 and summ["cells"] == [4, 8, 4]
+    # the wall time split (rollsphere.timing): phases and jit add up, and the loop's wall time
+    # is the stepping plus the checkpoints plus its share of the jit
+    tm = summ["timing"]
+    assert set(tm) == {"setup_s", "stepping_s", "checkpoint_s", "output_s", "jit_s", "compile_s",
+                       "cache_load_s", "total_s"}
+    assert all(v >= 0 for v in tm.values())
+    assert tm["total_s"] == pytest.approx(tm["setup_s"] + tm["stepping_s"] + tm["checkpoint_s"]
+                                          + tm["output_s"] + tm["jit_s"], rel=1e-12)
+    assert tm["compile_s"] <= tm["jit_s"] + 1e-9
+    assert tm["stepping_s"] + tm["checkpoint_s"] <= summ["wall_time_s"] + 1e-9
     assert main(["summary", str(out)]) == 0
     assert json.loads(capsys.readouterr().out)["steps"] == 5
 

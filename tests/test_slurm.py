@@ -55,8 +55,8 @@ SLURM_FLAGS = ["--slurm-status-command", "squeue",
                "--slurm-keep-successful-logs"]
 # differ by nature between two runs: wall times, and what is derived from them
 TIME_TABLES = {"benchmarks.csv", "benchmarks_per_rule.csv"}   # per-job run times and memory
-TIME_COLUMNS = re.compile(r"(^wall_time_s$|_pareto$)")        # the Pareto front is of wall time
-SUMMARY_TIME_KEYS = {"wall_time_s"}
+TIME_COLUMNS = re.compile(r"^(wall_time_s|cost_s|jit_s|setup_s)$|_pareto$")  # times; the Pareto front of cost
+SUMMARY_TIME_KEYS = {"wall_time_s", "timing"}
 SEARCH_PATH = os.pathsep.join([os.environ.get("PATH", ""), "/usr/sbin", "/usr/bin", "/sbin"])
 
 
@@ -446,7 +446,7 @@ def test_tables_are_the_same_as_a_local_run(runs):
         assert list(a.columns) == list(b.columns), name
         drop = [c for c in a.columns if TIME_COLUMNS.search(c)]
         a, b = a.drop(columns=drop), b.drop(columns=drop)
-        # runtime_error.csv is sorted by wall time: compare rows in the order of their keys
+        # runtime_error.csv is sorted by cost (a time): compare rows in the order of their keys
         keys = [c for c in ("run", "sweep", "inner_fluid", "cfl", "density_ratio", "quantity")
                 if c in a.columns]
         if keys:

@@ -102,7 +102,8 @@ def test_quick_convergence_tables_are_sane(quick):
             d = levels.sort_values("h_over_dp" if sweep == "space" else "cfl", ascending=False)[q].diff().dropna()
             assert (d > 0).all() or (d < 0).all(), (sweep, q, d.tolist())
             assert d.abs().is_monotonic_decreasing, (sweep, q, d.tolist())
-        assert (levels["wall_time_s"] > 0).all() and (levels["steps"] > 0).all()
+        assert (levels["cost_s"] > 0).all() and (levels["steps"] > 0).all()
+        assert (levels["jit_s"] >= 0).all()
         html = (work / QUICK / "tables" / f"convergence_{sweep}.html").read_text()
         assert "Observed order" in html and "<table>" in html
         # the sentence naming the non-monotone quantities, in the table and in the report
@@ -147,9 +148,10 @@ def test_quick_runtime_error_density_and_budgets(quick):
     for q in ("u_p", "tau_bottom"):
         finite = rt[f"{q}_rel_error"].map(math.isfinite)
         assert finite.all()
-        assert rt.loc[rt[f"{q}_pareto"], "wall_time_s"].size >= 1
-        # the fastest run is always on the front
-        assert bool(rt.sort_values("wall_time_s")[f"{q}_pareto"].iloc[0])
+        assert rt.loc[rt[f"{q}_pareto"], "cost_s"].size >= 1
+        # the cheapest run is always on the front, and the table is ordered by cost
+        assert bool(rt.sort_values("cost_s")[f"{q}_pareto"].iloc[0])
+    assert rt["cost_s"].is_monotonic_increasing
     dens = pd.read_csv(tables / "density_sweep.csv")
     assert sorted(dens["density_ratio"]) == [1.5, 2.1, 8.0]
     assert dens[["u_p", "omega_p", "F_hx", "F_cx", "rolling_ratio"]].map(math.isfinite).all().all()

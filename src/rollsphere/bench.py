@@ -51,13 +51,113 @@ def report(name: str, cells: int, threads: int, warm: float, per_step: list[floa
     print(f"ns_per_cell_step: {med / cells * 1e9:.1f}")
 
 
-def fluid_step(cells: int, threads: int, steps: int, batches: int):
+class PhaseTimer:
+    """Exclusive wall time of named phases: methods and module functions of a running simulation
+    wrapped in timers (a phase called inside another is taken out of the outer one)."""
+
+    def __init__(self):
+        self.seconds = {}
+        self._stack = []
+        self._undo = []
+
+    def wrap(self, owner, attr: str, phase: str):
+        if owner is None or not hasattr(owner, attr):
+            return
+        inner = getattr(owner, attr)
+
+        def timed(*args, **kwargs):
+            self._stack.append(0.0)
+            t0 = time.perf_counter()
+            try:
+                return inner(*args, **kwargs)
+            finally:
+                dt = time.perf_counter() - t0
+                child = self._stack.pop()
+                self.seconds[phase] = self.seconds.get(phase, 0.0) + dt - child
+                if self._stack:
+                    self._stack[-1] += dt
+
+        own = vars(owner)
+        self._undo.append((owner, attr, attr in own, own.get(attr)))
+        setattr(owner, attr, timed)
+
+    def restore(self):
+        for owner, attr, had_own, value in reversed(self._undo):
+            if had_own:
+                setattr(owner, attr, value)
+            else:  # the timer shadowed a method of the class: remove it
+                delattr(owner, attr)
+        self._undo = []
+
+
+def phase_timers(sim) -> PhaseTimer:
+    """The phases of a step of ``sim`` (docs: README "Benchmarks")."""
+    from .discrete import operators as op
+    from .dynamics import simulation
+
+    pt = PhaseTimer()
+    fl = sim.fluid
+    pt.wrap(op, "convection", "convection")
+    pt.wrap(fl, "predictor", "predictor (explicit terms)")
+    pt.wrap(fl, "helmholtz", "Helmholtz (implicit viscous)")
+    pt.wrap(fl.solvers, "poisson", "Poisson solve")
+    pt.wrap(fl, "project", "projection (divergence, gradient)")
+    if sim.ibm is not None:
+        pt.wrap(sim.ibm, "place", "IBM markers and supports")
+        pt.wrap(sim.ibm, "force_converged", "IBM forcing solve (spread/interpolate)")
+        pt.wrap(sim.ibm, "force", "IBM forcing loops (spread/interpolate)")
+        pt.wrap(sim.ibm, "inner_integrals", "inner-fluid integrals")
+        pt.wrap(sim, "update_particles", "particle update")
+    if sim.collisions is not None:
+        pt.wrap(simulation, "integrate", "collisions")
+        pt.wrap(sim.collisions, "fluid_forces_off", "collisions")
+    if sim.ledger is not None:
+        for name in ("begin_step", "end_step", "fluid_explicit", "fluid_viscous", "ibm_force",
+                     "particle_forces"):
+            pt.wrap(sim.ledger, name, "ledger (budgets)")
+    pt.wrap(simulation, "check_health", "health check")
+    pt.wrap(sim, "record_history", "history")
+    return pt
+
+
+def phase_lines(sim, steps: int, per_step_s: float) -> list[str]:
+    """Per-phase breakdown of ``steps`` more steps (after the timed batches), and the output."""
+    import tempfile
+
+    from .io.outputs import write_outputs
+
+    pt = phase_timers(sim)
+    dt = sim.stable_dt()
+    t0 = time.perf_counter()
+    try:
+        for _ in range(steps):
+            sim.step(dt)
+    finally:
+        pt.restore()
+    total = (time.perf_counter() - t0) / steps
+    with tempfile.TemporaryDirectory(prefix="rollsphere-bench-") as tmp:
+        t1 = time.perf_counter()
+        write_outputs(sim, tmp, 0.0)
+        out_s = time.perf_counter() - t1
+    lines = [f"phases of a step (ms per step, share; {steps} steps with timers, "
+             f"{total * 1e3:.2f} ms per step against {per_step_s * 1e3:.2f} untimed):"]
+    for name, sec in sorted(pt.seconds.items(), key=lambda kv: -kv[1]):
+        lines.append(f"  {name:40s} {sec / steps * 1e3:9.3f}  {sec / steps / total:6.1%}")
+    rest = total - sum(pt.seconds.values()) / steps
+    lines.append(f"  {'other (time step, RK bookkeeping, ...)':40s} {rest * 1e3:9.3f}  {rest / total:6.1%}")
+    lines.append(f"  {'output (run.h5, run.xmf, summary.json)':40s} {out_s * 1e3:9.3f}  once per run")
+    return lines
+
+
+def fluid_step(cells: int, threads: int, steps: int, batches: int, phases: bool = True):
     from .dynamics.simulation import Simulation
 
     sim = Simulation(poiseuille_scene(cells), threads=threads)
     warm, per_step = time_steps(sim, steps, batches)
-    report("fluid-step", sim.grid.cells, threads, warm, per_step,
-           [f"fft_backend: {sim.fluid.solvers.backend}"])
+    extra = [f"fft_backend: {sim.fluid.solvers.backend}"]
+    if phases:
+        extra += phase_lines(sim, steps, statistics.median(per_step))
+    report("fluid-step", sim.grid.cells, threads, warm, per_step, extra)
 
 
 def scene_step(scene_path: str, threads: int, steps: int, batches: int, overrides=()):
@@ -76,7 +176,7 @@ def scene_step(scene_path: str, threads: int, steps: int, batches: int, override
     for _ in range(batches):
         per_step += time_steps(sim, steps, 1)[1]
         per_step_ref += time_steps(ref, steps, 1)[1]
-    med, med_ref = statistics.median(per_step), statistics.median(per_step_ref)
+    med_ref = statistics.median(per_step_ref)
     ratios = [a / b for a, b in zip(per_step, per_step_ref)]
     extra = [f"markers: {sim.ibm.n_markers if sim.ibm else 0}",
              f"fluid_only_step_s_median: {med_ref:.5f}",
@@ -84,6 +184,7 @@ def scene_step(scene_path: str, threads: int, steps: int, batches: int, override
              # the fastest batch of each is the least disturbed by other work on the machine
              f"ratio_of_fastest_batches: {min(per_step) / min(per_step_ref):.3f}",
              f"ratio_to_fluid_step: {statistics.median(ratios):.3f}"]
+    extra += phase_lines(sim, steps, statistics.median(per_step))
     report(f"scene-step {scene['name']}", sim.grid.cells, threads, warm, per_step, extra)
 
 

@@ -19,10 +19,12 @@ EXIT_WRITE_FAILED = 4
 def _set_threads(threads: int):
     import numba
 
+    from .discrete.threads import set_threads
+
     limit = numba.config.NUMBA_NUM_THREADS
     if not 1 <= threads <= limit:
         raise ValueError(f"--threads: {threads} (allowed: 1 to {limit})")
-    numba.set_num_threads(threads)
+    set_threads(threads)
 
 
 def cmd_run(args) -> int:
@@ -87,6 +89,23 @@ def cmd_budgets(args) -> int:
             print(f"{key}: {val:.4f}")
         else:
             print(f"{key}: {val:.3e}" if key.startswith("checks.") else f"max_abs_{key}: {val:.3e}")
+    return 0
+
+
+def cmd_warm(args) -> int:
+    from .io.atomic import write_json
+    from .scene import load_scene
+    from .warm import warm
+
+    for n in args.threads:
+        _set_threads(n)  # the range check, before any work
+    load_scene(args.scene, args.set or [])  # a bad scene fails here, in one line
+    res = warm(args.scene, args.set or [], args.threads)
+    for n, t in res["threads"].items():
+        print(f"threads {n}: jit {t['jit_s']:.1f} s (compile {t['compile_s']:.1f} s), "
+              f"warm-up {t['wall_s']:.1f} s")
+    if args.json:
+        write_json(args.json, res)
     return 0
 
 
@@ -222,6 +241,15 @@ def parser() -> argparse.ArgumentParser:
     nw.add_argument("dirs", nargs="+", help="run folders of studies.near_wall scenes")
     nw.add_argument("--csv", help="also write the table here")
     nw.set_defaults(func=cmd_near_wall)
+
+    w = sub.add_parser("warm", help="compile a scene's kernels into numba's cache (before a study "
+                                    "fans out; a warm run spends no time compiling)")
+    w.add_argument("scene", help="scene file (YAML)")
+    w.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="scene override")
+    w.add_argument("--threads", type=int, nargs="+", default=[1],
+                   help="thread counts to compile for (1: serial kernels, more: parallel)")
+    w.add_argument("--json", help="also write the jit times here")
+    w.set_defaults(func=cmd_warm)
 
     b = sub.add_parser("bench", help="benchmarks (print timings, never fail on speed)")
     b.add_argument("what", choices=["fluid-step", "paper-step", "startup", "collisions"])

@@ -2,9 +2,36 @@
 # A blow-up (exit status 3) or bad input (status 2) fails the job; the one-line message is in the log.
 
 
+# The kernels of the paper run compiled once into numba's cache, for every thread count the runs
+# use (one thread: the serial kernels, more: the parallel ones), before the jobs fan out, so that
+# no job compiles a kernel another job already compiled (issue 16). The runs take it as ancient():
+# warming again never makes a run out of date.
+WARM_THREADS = sorted({int(config["threads"]), *RUN_THREADS.values()})
+
+
+rule warm:
+    input:
+        scene=PAPER["scene"],
+    output:
+        json=f"{R}/jit/warm.json",
+    params:
+        paper_sets=RUNS[PAPER_RUN]["set"],
+        threads=WARM_THREADS,
+        stability=STABILITY,
+    log:
+        f"{R}/logs/warm.log",
+    benchmark:
+        f"{R}/benchmarks/warm.tsv"
+    conda:
+        "../envs/rollsphere.yaml"
+    script:
+        "../scripts/warm.py"
+
+
 rule simulate:
     input:
         scene=run_scene,
+        warm=ancient(rules.warm.output.json),
     output:
         h5=f"{R}/runs/{{run}}/run.h5",
         xmf=f"{R}/runs/{{run}}/run.xmf",

@@ -5,6 +5,7 @@
 rule stability_cases:
     input:
         scene=PAPER["scene"],
+        warm=ancient(rules.warm.output.json),
     output:
         csv=f"{R}/stability/{{inner}}.csv",
     params:

@@ -23,9 +23,12 @@ for run, par, path in zip(sm.params.runs, sm.params.parameters, sm.input.summari
     with open(path) as fh:
         s = json.load(fh)
     t_ref = s["reference"]["t_ref"]
+    tm = s["timing"]  # rollsphere.timing: the run's cost is its stepping and output, not the jit
     rows.append({"run": run, **par, "steps": s["steps"], "time_over_tref": s["time"] / t_ref,
                  "dt_over_tref": s["time"] / s["steps"] / t_ref,
                  "h_over_dp": 1.0 / par["cells_per_diameter"], "wall_time_s": s["wall_time_s"],
+                 "cost_s": tm["stepping_s"] + tm["checkpoint_s"] + tm["output_s"],
+                 "jit_s": tm["jit_s"], "setup_s": tm["setup_s"],
                  "max_divergence": s["max_divergence"], "threads": s.get("threads"),
                  **studies.run_quantities(s, quantities)})
 levels = pd.DataFrame(rows)
@@ -55,7 +58,7 @@ note_orders = ("Observed order p from the three finest levels (general Richardso
                "sign: no order; errors against the finest level), divergent (p &le; 0), exact. "
                "Values in solver units (rho<sub>f</sub> = L<sub>y</sub> = u<sub>ref</sub> = 1).")
 show_orders = orders[["quantity", "description", "order", "kind", "extrapolated", "finest", "gci_fine", "levels"]]
-cols = ["cells_per_diameter", "cfl", "steps", h_col, "wall_time_s"]
+cols = ["cells_per_diameter", "cfl", "steps", h_col, "cost_s", "jit_s", "setup_s"]
 values = levels[cols + quantities]
 errors = levels[cols[:2] + [f"{q}_rel_error" for q in quantities]].rename(
     columns={f"{q}_rel_error": f"{q} rel. error" for q in quantities})

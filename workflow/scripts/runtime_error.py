@@ -25,12 +25,13 @@ for q in quantities:
                                          shared_value)
 runs = pd.concat([space.assign(sweep="space"), time.assign(sweep="time")], ignore_index=True)
 runs = runs.drop_duplicates("run", keep="first")[["run", "sweep", "cells_per_diameter", "cfl",
-                                                    "steps", "wall_time_s", *quantities]]
+                                                    "steps", "threads", "cost_s", "jit_s",
+                                                    "setup_s", *quantities]]
 for q in quantities:
     err = np.abs(runs[q] - refs[q]) / abs(refs[q]) if refs[q] else np.nan
     runs[f"{q}_rel_error"] = err
-    runs[f"{q}_pareto"] = studies.pareto_front(runs["wall_time_s"], runs[f"{q}_rel_error"])
-runs = runs.sort_values("wall_time_s").reset_index(drop=True)
+    runs[f"{q}_pareto"] = studies.pareto_front(runs["cost_s"], runs[f"{q}_rel_error"])
+runs = runs.sort_values("cost_s").reset_index(drop=True)
 write_csv(sm.output.csv, runs)
 print(runs.to_string(index=False))
 
@@ -38,7 +39,7 @@ ref_table = pd.DataFrame({"quantity": quantities,
                           "space extrapolated": [space_o.loc[q, "reference"] for q in quantities],
                           "time extrapolated": [time_o.loc[q, "reference"] for q in quantities],
                           "reference f(0, 0)": [refs[q] for q in quantities]})
-show = runs[["run", "cells_per_diameter", "cfl", "steps", "wall_time_s"]].copy()
+show = runs[["run", "cells_per_diameter", "cfl", "steps", "threads", "cost_s", "jit_s"]].copy()
 for q in quantities:
     show[f"{q} rel. error"] = runs[f"{q}_rel_error"]
     show[f"{q} Pareto"] = runs[f"{q}_pareto"]
@@ -49,7 +50,9 @@ note = ("Reference value of each quantity: the spatially extrapolated value (at 
         + ". Where an extrapolation is not defined the finest level stands in for it.")
 write_html(sm.output.html, "Run time against error", [
     ("Reference values", ref_table, note),
-    ("Every run: wall time (solver loop, one thread) and relative error; Pareto: not dominated in "
-     "both run time and error", show, None)])
+    ("Every run, ordered by its cost: cost_s is the wall time of stepping, checkpoints and "
+     "output (rollsphere.timing), without set-up and without jit_s, the time numba spent "
+     "compiling kernels or loading them from its cache, which depends on which job of the "
+     "study ran first; threads as run. Pareto: not dominated in both cost and error", show, None)])
 
 plots.runtime_error(runs, quantities, sm.output.plot)

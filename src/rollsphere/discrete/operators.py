@@ -15,10 +15,12 @@ import numba as nb
 import numpy as np
 from numba import prange
 
-_JIT = dict(cache=True, parallel=True, fastmath=False, boundscheck=False)
+from .threads import threaded
+
+_FLAGS = dict(fastmath=False, boundscheck=False)
 
 
-@nb.njit(**_JIT)
+@threaded(**_FLAGS)
 def convection(u, v, w, dx, dy, dz, nu_out, nv_out, nw_out):
     """N(u) = div(u u) on every staggered grid (Eq. 1 convective term)."""
     nx, ny, nz = u.shape
@@ -66,7 +68,7 @@ def convection(u, v, w, dx, dy, dz, nu_out, nv_out, nw_out):
             nv_out[i, ny, k] = 0.0
 
 
-@nb.njit(cache=True, inline="always")
+@nb.njit(cache=True)
 def _lap_c(a, i, j, k, im, ip, km, kp, ny, g_lo, g_hi, idx2, idy2, idz2):
     """Laplacian of a y-cell-centred field with ghost values g_lo (j = -1) and g_hi (j = ny)."""
     c = a[i, j, k]
@@ -77,7 +79,7 @@ def _lap_c(a, i, j, k, im, ip, km, kp, ny, g_lo, g_hi, idx2, idy2, idz2):
             + (a[i, j, kp] - 2.0 * c + a[i, j, km]) * idz2)
 
 
-@nb.njit(**_JIT)
+@threaded(**_FLAGS)
 def predictor_uw(a, p, n_new, n_old, wall_lo, wall_hi, axis, dx, dy, dz,
                  c_visc, c_pres, c_new, c_old, force, out):
     """Explicit RK3 predictor for u (axis 0) or w (axis 2) (docs/methods.md §3, step 1):
@@ -106,7 +108,7 @@ def predictor_uw(a, p, n_new, n_old, wall_lo, wall_hi, axis, dx, dy, dz,
                                 - c_new * n_new[i, j, k] - c_old * n_old[i, j, k] + force)
 
 
-@nb.njit(**_JIT)
+@threaded(**_FLAGS)
 def predictor_v(v, p, n_new, n_old, dx, dy, dz, c_visc, c_pres, c_new, c_old, force, out):
     """Explicit RK3 predictor for v on the interior faces (see ``predictor_uw``)."""
     nx, nyp, nz = v.shape
@@ -131,7 +133,7 @@ def predictor_v(v, p, n_new, n_old, dx, dy, dz, c_visc, c_pres, c_new, c_old, fo
                                 - c_new * n_new[i, j, k] - c_old * n_old[i, j, k] + force)
 
 
-@nb.njit(**_JIT)
+@threaded(**_FLAGS)
 def helmholtz_rhs_c(a_star, a_old, dx, dy, dz, c, out):
     """out = c L0 (a_star - a_old) for a y-cell-centred field, L0 with homogeneous Dirichlet walls
     (the wall terms of a_star and a_old cancel: both carry the same wall velocity)."""
@@ -157,7 +159,7 @@ def helmholtz_rhs_c(a_star, a_old, dx, dy, dz, c, out):
                     + (a_star[i, j, kp] - a_old[i, j, kp] - 2.0 * d + a_star[i, j, km] - a_old[i, j, km]) * idz2)
 
 
-@nb.njit(**_JIT)
+@threaded(**_FLAGS)
 def helmholtz_rhs_v(v_star, v_old, dx, dy, dz, c, out):
     """out = c L0 (v_star - v_old) on the interior v faces (v = 0 on the walls)."""
     nx, nyp, nz = v_star.shape
@@ -181,7 +183,7 @@ def helmholtz_rhs_v(v_star, v_old, dx, dy, dz, c, out):
                     + (v_star[i, j, kp] - v_old[i, j, kp] - 2.0 * d + v_star[i, j, km] - v_old[i, j, km]) * idz2)
 
 
-@nb.njit(**_JIT)
+@threaded(**_FLAGS)
 def divergence_p(u, v, w, dx, dy, dz, scale, out):
     """out = scale * div(u) at the cell centres."""
     nx, ny, nz = u.shape
@@ -195,7 +197,7 @@ def divergence_p(u, v, w, dx, dy, dz, scale, out):
                                         + (w[i, j, kp] - w[i, j, k]) / dz)
 
 
-@nb.njit(**_JIT)
+@threaded(**_FLAGS)
 def project(u, v, w, p, phi, dx, dy, dz, c):
     """u -= c G phi on every staggered grid (v only on interior faces); p += phi (docs/methods.md §3, step 4)."""
     nx, ny, nz = u.shape
@@ -212,7 +214,7 @@ def project(u, v, w, p, phi, dx, dy, dz, c):
                 p[i, j, k] += f
 
 
-@nb.njit(**_JIT)
+@threaded(**_FLAGS)
 def flow_statistics(u, v, w, dx, dy, dz):
     """(max |div u|, max |u_i|, CFL rate max_cells sum_i max|u_i|/dx_i, all finite?) in one pass."""
     nx, ny, nz = u.shape

@@ -10,9 +10,10 @@ bit of the result, is the same in every process) when pyFFTW is installed, scipy
 """
 from __future__ import annotations
 
-import numba as nb
 import numpy as np
 from numba import prange
+
+from .threads import threaded
 
 try:  # pragma: no cover - depends on the installation
     import pyfftw
@@ -80,7 +81,7 @@ def eigenvalues_xz(nx: int, nz: int, dx: float, dz: float) -> np.ndarray:
     return np.ascontiguousarray(np.repeat(lam, 2, axis=1))
 
 
-@nb.njit(cache=True, parallel=True)
+@threaded()
 def thomas_y(r, lam, diag, off, shift, j0, j1, pin_mean, work):
     """Solve, for every (i, m) line of the float spectrum r[i, :, m], the tridiagonal system
 

@@ -26,9 +26,11 @@ import numpy as np
 from ..analysis.exact import laminar_profile
 from ..discrete.grid import Grid
 from ..discrete.rk3 import C_START, span
+from ..discrete.threads import set_threads
 from ..io.atomic import OutputWriteError
 from ..io.checkpoint import CheckpointError, fault_injection, load_checkpoint, save_checkpoint
 from ..io.outputs import write_outputs
+from .timing import PhaseClock
 from .collisions import collision_model, integrate
 from .collisions.params import I_P, I_Q, I_SLIDE, I_TOUCH
 from .fluid import FluidStepper
@@ -49,12 +51,12 @@ def build_grid(scene) -> Grid:
 
 class Simulation:
     def __init__(self, scene: dict, threads: int = 1):
-        """``threads``: numba and FFTW threads (numba's count is process-wide: it is set here)."""
-        import numba
-
+        """``threads``: numba threads (process-wide: set here, with the kernel variant)."""
+        self.clock = PhaseClock()  # wall time per phase and jit time (summary.json "timing")
+        since = self.clock.mark()
         self.scene = scene
         self.threads = threads
-        numba.set_num_threads(threads)
+        set_threads(threads)
         self.grid = build_grid(scene)
         fl, wl = scene["fluid"], scene["walls"]
         self.fluid = FluidStepper(self.grid, fl["density"], fl["viscosity"],
@@ -94,6 +96,7 @@ class Simulation:
         self.ledger = None
         if scene["budgets"]["enabled"]:
             self.attach_ledger(scene["budgets"]["window_steps"])
+        self.clock.add("setup", since)
 
     def collide_function(self, k, dt):
         """The collision-resolving integration of sub-step k, for ``Particles.update``."""
@@ -335,10 +338,14 @@ class Simulation:
         ckpt = out_dir / "checkpoint.h5"
         every = self.scene["output"]["checkpoint_every"]
         wall_before = 0.0
+        clock = self.clock
         if resume and ckpt.exists():
+            since = clock.mark()
             wall_before = load_checkpoint(self, ckpt)
+            clock.add("setup", since)
         t_end = self.scene["time"]["t_end"]
         t0 = _time.perf_counter()
+        since = clock.mark()
         if self.step_count == 0:
             self._snapshots_due()
         bar = tqdm(total=t_end, initial=self.time, unit="t", file=sys.stderr, delay=3.0,
@@ -350,12 +357,17 @@ class Simulation:
                 self._snapshots_due()
                 bar.update(self.time - bar.n)
                 if every and self.step_count % every == 0:
+                    clock.add("stepping", since)
+                    since = clock.mark()
                     save_checkpoint(self, ckpt, wall_before + _time.perf_counter() - t0)
+                    clock.add("checkpoint", since)
+                    since = clock.mark()
                 fault_injection("step", self.step_count)
         except OutputWriteError as exc:
             raise OutputWriteError(f"{exc} at step {self.step_count}; {self._kept(ckpt)}") from None
         finally:
             bar.close()
+        clock.add("stepping", since)
         if self.forcing.converged and self.cg_iterations[3]:
             print(f"rollsphere: warning: the converged forcing stopped at ibm.cg_max_iterations = "
                   f"{self.forcing.max_iterations} in {self.cg_iterations[3]} of {self.cg_iterations[2]} sub-steps "

@@ -99,6 +99,7 @@ def summary(sim, wall_time: float) -> dict:
 
 def write_outputs(sim, out_dir: Path, wall_time: float, argv=None) -> dict:
     """run.h5, run.xmf and summary.json of ``sim`` in ``out_dir``; returns the summary."""
+    since = sim.clock.mark()
     out_dir = Path(out_dir)
     prov = provenance(sim.scene, sim.threads, wall_time, argv)
     final = {"time": sim.time, "fields": sim.fields(), "particle_position": sim.particle_positions()}
@@ -112,5 +113,8 @@ def write_outputs(sim, out_dir: Path, wall_time: float, argv=None) -> dict:
         write_run(run, sim.grid, final, sim.snapshots, particle_history(sim), prov,
                   ledger_output(sim))
         write_xdmf(xmf, h5.name, sim.grid, run_xdmf_entries(final, sim.snapshots))
+        # the output phase up to here (all but this small file)
+        sim.clock.add("output", since)
+        summ["timing"] = sim.clock.as_dict()
         write_json(js, summ)
     return summ

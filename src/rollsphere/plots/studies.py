@@ -70,7 +70,8 @@ def convergence(levels: pd.DataFrame, orders: pd.DataFrame, quantities, h_col: s
 
 
 def runtime_error(runs: pd.DataFrame, quantities, path):
-    """One panel per quantity: relative error against wall time of every run of the space and
+    """One panel per quantity: relative error against the cost (stepping and output time, no jit:
+    column ``cost_s``) of every run of the space and
     time sweeps (column ``sweep``), the Pareto front (``<q>_pareto``) joined in red."""
     n = len(quantities)
     ncol = min(n, 4)
@@ -81,21 +82,21 @@ def runtime_error(runs: pd.DataFrame, quantities, path):
         for sweep, marker in (("space", "o"), ("time", "s")):
             sel = runs[runs["sweep"] == sweep]
             ok = sel[f"{q}_rel_error"] > 0
-            ax.loglog(sel.loc[ok, "wall_time_s"], sel.loc[ok, f"{q}_rel_error"], marker, mfc="none",
+            ax.loglog(sel.loc[ok, "cost_s"], sel.loc[ok, f"{q}_rel_error"], marker, mfc="none",
                       label=f"{sweep} sweep")
             for _, r in sel[ok].iterrows():
                 lab = f"{r['cells_per_diameter']:g}" if sweep == "space" else f"CFL {r['cfl']:g}"
-                ax.annotate(lab, (r["wall_time_s"], r[f"{q}_rel_error"]), fontsize=6,
+                ax.annotate(lab, (r["cost_s"], r[f"{q}_rel_error"]), fontsize=6,
                             xytext=(3, 3), textcoords="offset points")
-        front = runs[runs[f"{q}_pareto"] & (runs[f"{q}_rel_error"] > 0)].sort_values("wall_time_s")
+        front = runs[runs[f"{q}_pareto"] & (runs[f"{q}_rel_error"] > 0)].sort_values("cost_s")
         if len(front):
-            ax.loglog(front["wall_time_s"], front[f"{q}_rel_error"], "r-", lw=1.0, zorder=0,
+            ax.loglog(front["cost_s"], front[f"{q}_rel_error"], "r-", lw=1.0, zorder=0,
                       label="Pareto front")
-            ax.loglog(front["wall_time_s"], front[f"{q}_rel_error"], "r.", ms=4)
+            ax.loglog(front["cost_s"], front[f"{q}_rel_error"], "r.", ms=4)
         log_ticks(ax.xaxis)
         log_ticks(ax.yaxis)
         ax.set_title(QUANTITIES[q][1], fontsize=9)
-        ax.set_xlabel("wall time [s]", fontsize=8)
+        ax.set_xlabel("stepping + output time [s]", fontsize=8)
         ax.set_ylabel("relative error", fontsize=8)
         ax.tick_params(labelsize=7)
     for ax in list(axes.flat)[n:]:

@@ -16,13 +16,23 @@ from .params import (F_DN, F_DT, F_KN, F_KT, F_STP, F_STQ, F_T0, F_UIN, F_XI, I_
                      WALL_BOTTOM)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
+def copy_record(out_f, out_i, m, rec_f, rec_i, r):
+    """Record r into row m, element by element (a row assignment would compile numba's
+    shape-mismatch error path, with its string formatting, into every caller)."""
+    for c in range(rec_f.shape[1]):
+        out_f[m, c] = rec_f[r, c]
+    for c in range(rec_i.shape[1]):
+        out_i[m, c] = rec_i[r, c]
+
+
+@numba.njit(cache=True)
 def _min_image(p, q, x, lx, lz):
     """x_q - x_p with the minimum-image convention in the periodic x and z."""
     return min_image(x[q, 0] - x[p, 0], lx), x[q, 1] - x[p, 1], min_image(x[q, 2] - x[p, 2], lz)
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _add_pair(acc, p, q, f0, f1, f2):
     """acc[p] += f and, for a particle partner (q >= 0), acc[q] -= f (action and reaction)."""
     acc[p, 0] += f0
@@ -75,7 +85,7 @@ def _geometry(p, q, x, u, omega, radius, lx, ly, lz, wall_vel):
     return gap, n0, n1, n2, g0, g1, g2
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def tangential_coefficients(beta):
     """Coefficients of the log-singular tangential resistance of sphere p near sphere q
     (beta = R_q / R_p; beta = inf: a plane wall), docs/methods.md §6:
@@ -98,7 +108,7 @@ def tangential_coefficients(beta):
     return a, bp, bq, 0.4 * beta / b1, 0.1 * beta / b1
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _tangential_half(rp, log_ratio, muf, beta, du0, du1, du2, vp0, vp1, vp2, vq0, vq1, vq2,
                      n0, n1, n2):
     """Force and torque of :func:`tangential_coefficients` on the sphere of radius rp, with du
@@ -185,7 +195,7 @@ def _rotate_onto_plane(xi0, xi1, xi2, n0, n1, n2):
     return a0 * f, a1 * f, a2 * f
 
 
-@numba.njit(cache=True, inline="always")
+@numba.njit(cache=True)
 def _friction(rf, xi0, xi1, xi2, gt0, gt1, gt2, fn_mag, sliding, prm):
     """The trial tangential force b = -k_t xi - d_t g_t of a contact record, its magnitude and
     the Coulomb cap mu |F_n| (mu_s while sticking, mu_k while sliding)."""
@@ -384,8 +394,7 @@ def _advance(delta, x, u, omega, radius, lx, ly, lz, wall_vel, prm, rec_f, rec_i
     m = 0
     for r in range(nr):
         if keep[r]:
-            out_f[m] = rec_f[r]
-            out_i[m] = rec_i[r]
+            copy_record(out_f, out_i, m, rec_f, rec_i, r)
             m += 1
     return out_f, out_i
 

@@ -53,11 +53,12 @@ def _heun_correct(delta, x, u, omega, F_ext, T_ext, F0, T0, F1, T1, inv_m, inv_i
 
 @numba.njit(cache=True)
 def _forces(t, dt, x, u, omega, radius, mass, free, u_crit, k_grav, rho, lx, ly, lz, wall_vel, prm,
-            rec_f, rec_i, reach):
+            rec_f, rec_i, reach, pair_search):
     """Records merged with the candidates within reach, then the collision force and torque and
     the normal, tangential and lubrication parts at (x, u, omega) and time t."""
     n = x.shape[0]
-    rec_f, rec_i = _merge(rec_f, rec_i, _candidates(x, radius, free, lx, ly, lz, reach), n)
+    cand = _candidates(x, radius, free, lx, ly, lz, reach, pair_search)
+    rec_f, rec_i = _merge(rec_f, rec_i, cand, n)
     F = np.empty((n, 3))
     T = np.empty((n, 3))
     Fn = np.empty((n, 3))
@@ -70,7 +71,8 @@ def _forces(t, dt, x, u, omega, radius, mass, free, u_crit, k_grav, rho, lx, ly,
 
 @numba.njit(cache=True)
 def _integrate(t, dt, span, n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, moving, radius, mass,
-               free, u_crit, k_grav, rho, lx, ly, lz, wall_vel, prm, rec_f, rec_i, reach):
+               free, u_crit, k_grav, rho, lx, ly, lz, wall_vel, prm, rec_f, rec_i, reach,
+               pair_search):
     """The sub-step loop of :func:`integrate` (Heun, springs, wrap; ``moving`` the particles it
     advances, ``free`` the model's); returns x, u, omega, the accumulated
     sum(delta (F_c0 + F_c1)/2) of the force, the torque and the normal, tangential and lubrication
@@ -86,11 +88,11 @@ def _integrate(t, dt, span, n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, movi
         ti = t + i * delta
         rec_f, rec_i, F0, T0, n0, s0, l0 = _forces(ti, dt, x, u, omega, radius, mass, free, u_crit,
                                                    k_grav, rho, lx, ly, lz, wall_vel, prm, rec_f,
-                                                   rec_i, reach)
+                                                   rec_i, reach, pair_search)
         x1, u1, w1 = _heun_predict(delta, x, u, omega, F_ext, T_ext, F0, T0, inv_m, inv_i, moving)
         rec_f, rec_i, F1, T1, n1, s1, l1 = _forces(ti + delta, dt, x1, u1, w1, radius, mass, free,
                                                    u_crit, k_grav, rho, lx, ly, lz, wall_vel, prm,
-                                                   rec_f, rec_i, reach)
+                                                   rec_f, rec_i, reach, pair_search)
         x, u, omega = _heun_correct(delta, x, u, omega, F_ext, T_ext, F0, T0, F1, T1, inv_m, inv_i,
                                     moving, lx, lz, acc_f, acc_t)
         half = 0.5 * delta

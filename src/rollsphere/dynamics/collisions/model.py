@@ -146,10 +146,11 @@ class CollisionModel:
         return F, T, {"normal": Fn, "tangential": Ft, "lubrication": Fl}
 
     def _kernel_args(self):
-        """The model's constants and records, in ``_forces``'s order after t, dt, x, u, omega."""
+        """The model's constants and records, in ``_forces``'s order after t, dt, x, u, omega;
+        the last, None for one particle, drops the pair search from the compiled kernels."""
         return (self.radius, self.mass, self.free, self._u_crit, self._k_grav, self._rho, self.lx,
                 self.ly, self.lz, self.wall_velocity, self._prm, self.rec_f, self.rec_i,
-                self._reach)
+                self._reach, True if self.n > 1 else None)
 
     def fluid_forces_off(self, x) -> np.ndarray:
         """bool (n): particles in a contact with gap <= 0 whose impact Stokes number

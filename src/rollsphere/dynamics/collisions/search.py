@@ -9,7 +9,7 @@ import numba
 import numpy as np
 
 from ...discrete.grid import wrap
-from .contact import _min_image
+from .contact import _min_image, copy_record
 from .params import I_P, I_Q, N_F, N_I, WALL_BOTTOM, WALL_TOP
 
 
@@ -19,13 +19,15 @@ def _wall_candidates(x, radius, free, ly, reach, out, count):
     for i in range(n):
         if not free[i]:
             continue
-        if x[i, 1] - radius[i] <= reach:
-            out[count, 0] = i
-            out[count, 1] = WALL_BOTTOM
-            count += 1
+        # the top wall first: its record key i (n + 2) + WALL_TOP + 2 is the smaller one, so the
+        # candidates come out in record-key order
         if ly - x[i, 1] - radius[i] <= reach:
             out[count, 0] = i
             out[count, 1] = WALL_TOP
+            count += 1
+        if x[i, 1] - radius[i] <= reach:
+            out[count, 0] = i
+            out[count, 1] = WALL_BOTTOM
             count += 1
     return count
 
@@ -97,7 +99,9 @@ def _pair_candidates(x, radius, free, lx, ly, lz, reach):
                             if d0 * d0 + d1 * d1 + d2 * d2 <= lim * lim:
                                 if count == out.shape[0]:
                                     grown = np.empty((2 * out.shape[0], 2), dtype=np.int64)
-                                    grown[:count] = out[:count]
+                                    for c in range(count):
+                                        grown[c, 0] = out[c, 0]
+                                        grown[c, 1] = out[c, 1]
                                     out = grown
                                 out[count, 0] = i
                                 out[count, 1] = j
@@ -138,8 +142,7 @@ def _merge(rec_f, rec_i, cand, n):
         ka = rec_i[a, I_P] * (n + 2) + rec_i[a, I_Q] + 2 if a < nr else -1
         kb = cand[b, 0] * (n + 2) + cand[b, 1] + 2 if b < nc else -1
         if b >= nc or (a < nr and ka <= kb):
-            out_f[m] = rec_f[a]
-            out_i[m] = rec_i[a]
+            copy_record(out_f, out_i, m, rec_f, rec_i, a)
             if b < nc and ka == kb:
                 b += 1
             a += 1
@@ -152,12 +155,14 @@ def _merge(rec_f, rec_i, cand, n):
 
 
 @numba.njit(cache=True)
-def _candidates(x, radius, free, lx, ly, lz, reach):
-    """Walls within reach and (only when there is more than one particle) pairs within reach,
-    sorted by record key."""
+def _candidates(x, radius, free, lx, ly, lz, reach, pair_search):
+    """Walls within reach and pairs within reach, sorted by record key. ``pair_search`` None (one
+    particle): numba prunes the pair branch at compile time, so the cell lists and the sort are
+    not even compiled."""
     cand = _walls_only(x, radius, free, ly, reach)
-    if x.shape[0] > 1:
-        pairs = _pair_candidates(x, radius, free, lx, ly, lz, reach)
-        if pairs.shape[0]:
-            cand = np.concatenate((cand, pairs))
+    if pair_search is None:
+        return cand  # already in record-key order
+    pairs = _pair_candidates(x, radius, free, lx, ly, lz, reach)
+    if pairs.shape[0]:
+        cand = np.concatenate((cand, pairs))
     return _sort_by_key(cand, x.shape[0])
