@@ -9,8 +9,10 @@ from __future__ import annotations
 import statistics
 import time
 
+import numba
 import numpy as np
 
+from .discrete.threads import threaded
 from .scene import resolve
 
 
@@ -149,12 +151,77 @@ def phase_lines(sim, steps: int, per_step_s: float) -> list[str]:
     return lines
 
 
+# Memory traffic of one fluid sub-step, counted from the kernels (fluid.py, operators.py,
+# poisson.py) in passes over a cell field (8 bytes per cell read or written; the write-allocate
+# reads of the caches and the extra passes of the 2-D FFTs come on top, so this is a lower bound):
+FLUID_SUBSTEP_PASSES = {
+    "convection (reads u v w, writes N_u N_v N_w)": 6,
+    "predictors u, v, w (each reads a, p, N, N_old, writes a~)": 15,
+    "Helmholtz right-hand sides (each reads a~, a, writes r)": 9,
+    "Helmholtz solves (each FFT r -> r^, Thomas r^ twice and its cp, FFT back)": 30,
+    "a* = a~ + d (each reads 2, writes 1)": 9,
+    "divergence (reads u* v* w*, writes r)": 4,
+    "Poisson solve (FFT, Thomas, FFT back)": 10,
+    "u = u* copies (each reads 1, writes 1)": 6,
+    "projection (reads u v w p phi, writes u v w p)": 9,
+}
+
+
+def fluid_step_bytes_per_cell() -> int:
+    """Bytes moved per cell and fluid step (three sub-steps), counted (FLUID_SUBSTEP_PASSES)."""
+    return 3 * 8 * sum(FLUID_SUBSTEP_PASSES.values())
+
+
+@threaded()
+def _stream_copy(a, b):
+    for i in numba.prange(a.shape[0]):
+        a[i] = b[i]
+
+
+@threaded()
+def _stream_triad(a, b, c, s):
+    for i in numba.prange(a.shape[0]):
+        a[i] = b[i] + s * c[i]
+
+
+def stream(cells: int, threads: int, repeats: int = 20):
+    """STREAM-like bandwidth of the machine on arrays the size of an N^3 field: copy (a = b, 16
+    bytes per element) and triad (a = b + s c, 24 bytes), with numba kernels (serial or parallel by
+    ``threads``), best of ``repeats``; and the counted traffic of the fluid step against it."""
+    copy, triad = _stream_copy, _stream_triad
+    n = cells ** 3
+    a, b, c = np.zeros(n), np.ones(n), np.full(n, 2.0)
+    copy(a, b)
+    triad(a, b, c, 3.0)
+    best = {"copy": np.inf, "triad": np.inf}
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        copy(a, b)
+        best["copy"] = min(best["copy"], time.perf_counter() - t0)
+        t0 = time.perf_counter()
+        triad(a, b, c, 3.0)
+        best["triad"] = min(best["triad"], time.perf_counter() - t0)
+    copy_gbs = 16 * n / best["copy"] / 1e9
+    triad_gbs = 24 * n / best["triad"] / 1e9
+    print("benchmark: stream")
+    print(f"cells: {n}")
+    print(f"threads: {threads}")
+    print(f"copy_GBs: {copy_gbs:.2f}")
+    print(f"triad_GBs: {triad_gbs:.2f}")
+    print(f"fluid_step_bytes_per_cell_counted: {fluid_step_bytes_per_cell()}")
+    print(f"fluid_step_ns_per_cell_at_copy_bandwidth: {fluid_step_bytes_per_cell() / copy_gbs:.1f}")
+
+
 def fluid_step(cells: int, threads: int, steps: int, batches: int, phases: bool = True):
     from .dynamics.simulation import Simulation
 
     sim = Simulation(poiseuille_scene(cells), threads=threads)
     warm, per_step = time_steps(sim, steps, batches)
-    extra = [f"fft_backend: {sim.fluid.solvers.backend}"]
+    med = statistics.median(per_step)
+    nbytes = fluid_step_bytes_per_cell()
+    extra = [f"fft_backend: {sim.fluid.solvers.backend}",
+             f"bytes_per_cell_step_counted: {nbytes}",
+             f"effective_bandwidth_GBs: {nbytes / (med / sim.grid.cells * 1e9):.2f}"]
     if phases:
         extra += phase_lines(sim, steps, statistics.median(per_step))
     report("fluid-step", sim.grid.cells, threads, warm, per_step, extra)

@@ -171,6 +171,8 @@ def cmd_bench(args) -> int:
         bench.startup(args.cells, args.threads, args.fixed_steps, args.cfl)
     elif args.what == "paper-step":
         bench.scene_step(args.scene, args.threads, args.steps, args.batches, args.set or [])
+    elif args.what == "stream":
+        bench.stream(args.cells, args.threads)
     return 0
 
 
@@ -252,7 +254,7 @@ def parser() -> argparse.ArgumentParser:
     w.set_defaults(func=cmd_warm)
 
     b = sub.add_parser("bench", help="benchmarks (print timings, never fail on speed)")
-    b.add_argument("what", choices=["fluid-step", "paper-step", "startup", "collisions"])
+    b.add_argument("what", choices=["fluid-step", "paper-step", "startup", "collisions", "stream"])
     b.add_argument("--particles", type=int, default=100, help="collisions: number of particles")
     b.add_argument("--fixed-steps", type=int, default=None,
                    help="startup: number of equal steps (default 110)")
