@@ -19,7 +19,7 @@ OFFSETS = np.array([[0.0, 0.5, 0.5],   # u
 EDGE_XY = np.array([0.0, 0.0, 0.5])  # (i dx, j dy, (k + 1/2) dz): where the u-flux through y-faces lives
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def min_image(d, length):
     """d folded to the nearest periodic image, |d| <= length/2 (round half to even)."""
     return d - length * np.rint(d / length)
@@ -51,7 +51,7 @@ def _corner_distances(offset, centre, radius, h, i0, j0, k0, d):
                     d[a, b, c] = math.sqrt(q) / radius - 1.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _corner_rule(d, a, b, c):
     """alpha = sum_m max(-d_m, 0) / sum_m |d_m| over the 8 corners of cell (a, b, c) [KF12]."""
     num = 0.0

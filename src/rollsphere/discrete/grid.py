@@ -21,7 +21,7 @@ import numba as nb
 import numpy as np
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def wrap(a, length):
     """a mapped into [0, length) (a periodic coordinate); guards the rounding case in which
     a - floor(a/length) length comes out as length, or as -0 or a tiny negative."""

@@ -7,7 +7,7 @@ import math
 import numba as nb
 import numpy as np
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def roma(r):
     """The 3-point kernel phi(r) of Roma, Peskin & Berger (1999)."""
     a = abs(r)
@@ -19,7 +19,7 @@ def roma(r):
     return 0.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def support(xm, o, h):
     """First index of the 3-point support of coordinate xm on a lattice (i + o) h, and weights:
     roma(1 + d), roma(d), roma(1 - d) with d = s - (i0 + 1) in [-1/2, 1/2], whose three branches

@@ -68,7 +68,7 @@ def convection(u, v, w, dx, dy, dz, nu_out, nv_out, nw_out):
             nv_out[i, ny, k] = 0.0
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _lap_c(a, i, j, k, im, ip, km, kp, ny, g_lo, g_hi, idx2, idy2, idz2):
     """Laplacian of a y-cell-centred field with ghost values g_lo (j = -1) and g_hi (j = ny)."""
     c = a[i, j, k]

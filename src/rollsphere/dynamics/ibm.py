@@ -152,7 +152,7 @@ def marker_supports(xm, active, h, shape, index, weights):
                     weights[m, comp, dim, 2] = w2
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _interp_one(field, index, weights, m, comp):
     """sum of field delta_h h^3 over the stored support of marker m (component comp)."""
     k0, k1, k2 = index[m, comp, 2, 0], index[m, comp, 2, 1], index[m, comp, 2, 2]
@@ -168,7 +168,7 @@ def _interp_one(field, index, weights, m, comp):
     return s
 
 
-@nb.njit(cache=True)
+@nb.njit(cache=True, inline="always")
 def _spread_one(field, index, weights, m, comp, g):
     """field += g delta_h h^3 over the stored support of marker m (component comp)."""
     k0, k1, k2 = index[m, comp, 2, 0], index[m, comp, 2, 1], index[m, comp, 2, 2]
