@@ -49,7 +49,7 @@ SYSTEM_CONF = Path("/etc/slurm/slurm.conf")
 MARKER = "# rollsphere tests/test_slurm.py: a private test cluster; removed after the test"
 PARTITION = "rstest"
 # rules the profile's comment says are submitted (the others are local rules)
-REMOTE_RULES = {"simulate", "budgets", "figures", "stability_cases"}
+REMOTE_RULES = {"warm", "simulate", "budgets", "figures", "stability_cases"}
 SLURM_FLAGS = ["--slurm-status-command", "squeue",
                "--slurm-init-seconds-before-status-checks", "1",
                "--slurm-keep-successful-logs"]
@@ -466,8 +466,10 @@ def test_summaries_and_run_files_are_bitwise_the_same(runs):
         rel = sa.relative_to(local.cwd)
         sb = remote.cwd / rel
         a, b = _flatten(json.loads(sa.read_text())), _flatten(json.loads(sb.read_text()))
-        for k in SUMMARY_TIME_KEYS:
-            a.pop(k), b.pop(k)
+        for k in SUMMARY_TIME_KEYS:  # flattened: "timing" is "timing.setup_s", ...
+            for d in (a, b):
+                for key in [key for key in d if key == k or key.startswith(k + ".")]:
+                    d.pop(key)
         assert a == b, (rel, {k: (a.get(k), b.get(k)) for k in set(a) | set(b)
                               if a.get(k) != b.get(k)})
         assert a["threads"] == 1

@@ -3,7 +3,8 @@
 # Set your account and partition below (or on the command line:
 #   --default-resources slurm_account=ACC slurm_partition=PART).
 # runtime is in minutes, mem_mb in MB; threads become --cpus-per-task. The table and plot rules
-# of the studies are local rules (they run where snakemake runs, in seconds); the runs, budgets,
+# of the studies are local rules (they run where snakemake runs, in seconds); the compile warm-up
+# (rule warm: numba's cache is in the repository, shared by the nodes), the runs, budgets,
 # paper figures and stability cases are submitted. On a cluster without accounting (no slurmdbd)
 # add --slurm-status-command squeue (tests/test_slurm.py runs this profile on a one-node cluster).
 jobs: 100
