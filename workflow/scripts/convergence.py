@@ -23,7 +23,7 @@ for run, par, path in zip(sm.params.runs, sm.params.parameters, sm.input.summari
     with open(path) as fh:
         s = json.load(fh)
     t_ref = s["reference"]["t_ref"]
-    tm = s["timing"]  # rollsphere.timing: the run's cost is its stepping and output, not the jit
+    tm = s["timing"]  # rollsphere.dynamics.timing: the run's cost is its stepping and output, not the jit
     rows.append({"run": run, **par, "steps": s["steps"], "time_over_tref": s["time"] / t_ref,
                  "dt_over_tref": s["time"] / s["steps"] / t_ref,
                  "h_over_dp": 1.0 / par["cells_per_diameter"], "wall_time_s": s["wall_time_s"],

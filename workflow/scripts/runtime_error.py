@@ -51,7 +51,7 @@ note = ("Reference value of each quantity: the spatially extrapolated value (at 
 write_html(sm.output.html, "Run time against error", [
     ("Reference values", ref_table, note),
     ("Every run, ordered by its cost: cost_s is the wall time of stepping, checkpoints and "
-     "output (rollsphere.timing), without set-up and without jit_s, the time numba spent "
+     "output (rollsphere.dynamics.timing), without set-up and without jit_s, the time numba spent "
      "compiling kernels or loading them from its cache, which depends on which job of the "
      "study ran first; threads as run. Pareto: not dominated in both cost and error", show, None)])
 
