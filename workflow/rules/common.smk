@@ -246,7 +246,7 @@ def study_targets():
 
 def benchmark_jobs():
     """(rule, job, benchmark file) of every job of the study, named where the files are made."""
-    jobs = []
+    jobs = [("warm", "-", f"{R}/benchmarks/warm.tsv")]
     for r in STUDY_RUNS:
         jobs += [("simulate", r, f"{R}/benchmarks/simulate/{r}.tsv"),
                  (budgets_rule(has_particles(r)), r, f"{R}/benchmarks/budgets/{r}.tsv")]
