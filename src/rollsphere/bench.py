@@ -331,3 +331,42 @@ def collisions_cost(n: int, threads: int, steps: int, batches: int):
     report(f"collisions {n} particles", sim.grid.cells, threads, warm, per_step,
            [f"particles: {n}", f"contacts_touching: {contacts}",
             f"collision_share_of_step: {spent[0] / total:.4f}"])
+
+
+_COLD_START = """
+import sys, time
+t0 = time.perf_counter()
+from rollsphere.scene import load_scene
+from rollsphere.dynamics.simulation import Simulation
+t1 = time.perf_counter()
+sim = Simulation(load_scene(sys.argv[1], sys.argv[2:]), threads=1)
+t2 = time.perf_counter()
+dt = sim.next_dt()
+sim.step(dt)
+t3 = time.perf_counter()
+sim.step(dt)
+t4 = time.perf_counter()
+print(t1 - t0, t2 - t1, t3 - t2, t4 - t3)
+"""
+
+
+def cold_start(scene_path: str, overrides=()):
+    """Time before the first step of a scene in a new process with an empty numba cache, then again
+    with the cache that process left: import, set-up, the first step (which compiles or loads the
+    kernels), less one step. One thread."""
+    import os
+    import subprocess
+    import sys
+    import tempfile
+
+    print("benchmark: cold-start")
+    print(f"scene: {scene_path}")
+    with tempfile.TemporaryDirectory(prefix="rollsphere-cold-") as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for label in ("empty_cache", "warm_cache"):
+            res = subprocess.run([sys.executable, "-c", _COLD_START, scene_path, *overrides],
+                                 env=env, capture_output=True, text=True, check=True)
+            imp, setup, first, step = (float(x) for x in res.stdout.split())
+            print(f"{label}: import {imp:.2f} s, set-up {setup:.2f} s, first step {first:.2f} s, "
+                  f"a step {step:.3f} s")
+            print(f"{label}_before_first_step_s: {imp + setup + first - step:.2f}")

@@ -173,6 +173,8 @@ def cmd_bench(args) -> int:
         bench.scene_step(args.scene, args.threads, args.steps, args.batches, args.set or [])
     elif args.what == "stream":
         bench.stream(args.cells, args.threads)
+    elif args.what == "cold-start":
+        bench.cold_start(args.scene, args.set or [])
     return 0
 
 
@@ -254,13 +256,14 @@ def parser() -> argparse.ArgumentParser:
     w.set_defaults(func=cmd_warm)
 
     b = sub.add_parser("bench", help="benchmarks (print timings, never fail on speed)")
-    b.add_argument("what", choices=["fluid-step", "paper-step", "startup", "collisions", "stream"])
+    b.add_argument("what", choices=["fluid-step", "paper-step", "startup", "collisions", "stream",
+                                          "cold-start"])
     b.add_argument("--particles", type=int, default=100, help="collisions: number of particles")
     b.add_argument("--fixed-steps", type=int, default=None,
                    help="startup: number of equal steps (default 110)")
     b.add_argument("--cfl", type=float, default=None, help="startup: CFL-based steps instead")
     b.add_argument("--scene", default="config/scenes/paper.yaml",
-                   help="scene for paper-step (default config/scenes/paper.yaml)")
+                   help="scene for paper-step and cold-start (default config/scenes/paper.yaml)")
     b.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="scene override")
     b.add_argument("--cells", type=int, default=48, help="N for an N^3 grid (default 48)")
     b.add_argument("--threads", type=int, default=1)
