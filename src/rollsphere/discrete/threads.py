@@ -9,9 +9,16 @@ skips the thread pool, and a one-thread run never compiles the parallel one.
 from __future__ import annotations
 
 import functools
+import os
 import types
 
-import numba
+# numba's OpenMP threads spin after each parallel region, and FFTW's own threads then wait for the
+# cores: with two of each the 48^3 step took 143 ms against 46 ms with passive waiting (measured,
+# docs/performance.md). Read when the OpenMP runtime starts, so set before numba launches its
+# threads; a value the user set is kept.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+
+import numba  # noqa: E402
 
 _state = {"threads": 1}
 

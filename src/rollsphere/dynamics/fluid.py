@@ -55,10 +55,11 @@ class FluidStepper:
         self.wall_top = tuple(float(a) for a in wall_top)
         self.state = FluidState(grid)
         self.star = FluidState(grid)  # u~ then u*; its p holds phi
-        # FFTW runs single-threaded: its own thread pool competes with numba's OpenMP threads,
-        # which spin after each parallel region (2 FFTW threads made the 2-thread step 10x slower
-        # at 48^3); the numba kernels carry the parallelism.
-        self.solvers = ChannelSolvers(grid, 1, fft_backend)
+        # FFTW (or scipy.fft) with the same thread count as the numba kernels; its pool and
+        # numba's OpenMP threads share the cores because OpenMP waits passively
+        # (discrete/threads.py): 1.8 times faster on two threads at 48^3, against 1.6 with the
+        # FFTs on one thread (docs/performance.md)
+        self.solvers = ChannelSolvers(grid, threads, fft_backend)
         self._n_new = [grid.zeros(), grid.zeros_v(), grid.zeros()]
         self._n_old = [grid.zeros(), grid.zeros_v(), grid.zeros()]
         self.ledger = None
