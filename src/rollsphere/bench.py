@@ -93,7 +93,7 @@ class PhaseTimer:
 
 
 def phase_timers(sim) -> PhaseTimer:
-    """The phases of a step of ``sim`` (docs: README "Benchmarks")."""
+    """The phases of a step of ``sim`` (README "The command line", docs/performance.md)."""
     from .discrete import operators as op
     from .dynamics import simulation
 
@@ -122,8 +122,9 @@ def phase_timers(sim) -> PhaseTimer:
     return pt
 
 
-def phase_lines(sim, steps: int, per_step_s: float) -> list[str]:
-    """Per-phase breakdown of ``steps`` more steps (after the timed batches), and the output."""
+def phase_lines(sim, steps: int, per_step_s: float, shares=None) -> list[str]:
+    """Per-phase breakdown of ``steps`` more steps (after the timed batches), and the output;
+    ``shares``, a dict, receives each phase's share of the step."""
     import tempfile
 
     from .io.outputs import write_outputs
@@ -144,6 +145,8 @@ def phase_lines(sim, steps: int, per_step_s: float) -> list[str]:
     lines = [f"phases of a step (ms per step, share; {steps} steps with timers, "
              f"{total * 1e3:.2f} ms per step against {per_step_s * 1e3:.2f} untimed):"]
     for name, sec in sorted(pt.seconds.items(), key=lambda kv: -kv[1]):
+        if shares is not None:
+            shares[name] = sec / steps / total
         lines.append(f"  {name:40s} {sec / steps * 1e3:9.3f}  {sec / steps / total:6.1%}")
     rest = total - sum(pt.seconds.values()) / steps
     lines.append(f"  {'other (time step, RK bookkeeping, ...)':40s} {rest * 1e3:9.3f}  {rest / total:6.1%}")
@@ -188,18 +191,17 @@ def stream(cells: int, threads: int, repeats: int = 20):
     """STREAM-like bandwidth of the machine on arrays the size of an N^3 field: copy (a = b, 16
     bytes per element) and triad (a = b + s c, 24 bytes), with numba kernels (serial or parallel by
     ``threads``), best of ``repeats``; and the counted traffic of the fluid step against it."""
-    copy, triad = _stream_copy, _stream_triad
     n = cells ** 3
     a, b, c = np.zeros(n), np.ones(n), np.full(n, 2.0)
-    copy(a, b)
-    triad(a, b, c, 3.0)
+    _stream_copy(a, b)
+    _stream_triad(a, b, c, 3.0)
     best = {"copy": np.inf, "triad": np.inf}
     for _ in range(repeats):
         t0 = time.perf_counter()
-        copy(a, b)
+        _stream_copy(a, b)
         best["copy"] = min(best["copy"], time.perf_counter() - t0)
         t0 = time.perf_counter()
-        triad(a, b, c, 3.0)
+        _stream_triad(a, b, c, 3.0)
         best["triad"] = min(best["triad"], time.perf_counter() - t0)
     copy_gbs = 16 * n / best["copy"] / 1e9
     triad_gbs = 24 * n / best["triad"] / 1e9
@@ -308,29 +310,15 @@ def collisions_cost(n: int, threads: int, steps: int, batches: int):
     from .dynamics.simulation import Simulation
 
     sim = Simulation(many_particles_scene(n), threads=threads)
-    spent = [0.0]
-    original = sim.collide_function
-
-    def timed(k, dt):
-        inner = original(k, dt)
-
-        def collide(*args):
-            t0 = time.perf_counter()
-            out = inner(*args)
-            spent[0] += time.perf_counter() - t0
-            return out
-        return collide
-
-    sim.collide_function = timed
     for _ in range(20):  # let the bed settle into contacts
         sim.step(sim.next_dt())
-    spent[0] = 0.0
     warm, per_step = time_steps(sim, steps, batches)
-    total = sum(per_step) * steps + warm
     contacts = int(sim.collisions.records()["touching"].sum())
+    shares = {}
+    phases = phase_lines(sim, steps, statistics.median(per_step), shares)
     report(f"collisions {n} particles", sim.grid.cells, threads, warm, per_step,
-           [f"particles: {n}", f"contacts_touching: {contacts}",
-            f"collision_share_of_step: {spent[0] / total:.4f}"])
+           [f"particles: {n}", f"contacts_touching: {contacts}", *phases,
+            f"collision_share_of_step: {shares.get('collisions', 0.0):.4f}"])
 
 
 _COLD_START = """
