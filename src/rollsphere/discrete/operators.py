@@ -134,56 +134,6 @@ def predictor_v(v, p, n_new, n_old, dx, dy, dz, c_visc, c_pres, c_new, c_old, fo
 
 
 @threaded(**_FLAGS)
-def helmholtz_rhs_c(a_star, a_old, dx, dy, dz, c, out):
-    """out = c L0 (a_star - a_old) for a y-cell-centred field, L0 with homogeneous Dirichlet walls
-    (the wall terms of a_star and a_old cancel: both carry the same wall velocity)."""
-    nx, ny, nz = a_star.shape
-    idx2, idy2, idz2 = 1.0 / dx ** 2, 1.0 / dy ** 2, 1.0 / dz ** 2
-    for i in prange(nx):
-        im = i - 1 if i > 0 else nx - 1
-        ip = i + 1 if i < nx - 1 else 0
-        for j in range(ny):
-            jm = j - 1 if j > 0 else 0
-            jp = j + 1 if j < ny - 1 else ny - 1
-            sm = 1.0 if j > 0 else -1.0
-            sp = 1.0 if j < ny - 1 else -1.0
-            for k in range(nz):
-                km = k - 1 if k > 0 else nz - 1
-                kp = k + 1 if k < nz - 1 else 0
-                d = a_star[i, j, k] - a_old[i, j, k]
-                dym = sm * (a_star[i, jm, k] - a_old[i, jm, k])
-                dyp = sp * (a_star[i, jp, k] - a_old[i, jp, k])
-                out[i, j, k] = c * (
-                    (a_star[ip, j, k] - a_old[ip, j, k] - 2.0 * d + a_star[im, j, k] - a_old[im, j, k]) * idx2
-                    + (dyp - 2.0 * d + dym) * idy2
-                    + (a_star[i, j, kp] - a_old[i, j, kp] - 2.0 * d + a_star[i, j, km] - a_old[i, j, km]) * idz2)
-
-
-@threaded(**_FLAGS)
-def helmholtz_rhs_v(v_star, v_old, dx, dy, dz, c, out):
-    """out = c L0 (v_star - v_old) on the interior v faces (v = 0 on the walls)."""
-    nx, nyp, nz = v_star.shape
-    ny = nyp - 1
-    idx2, idy2, idz2 = 1.0 / dx ** 2, 1.0 / dy ** 2, 1.0 / dz ** 2
-    for i in prange(nx):
-        im = i - 1 if i > 0 else nx - 1
-        ip = i + 1 if i < nx - 1 else 0
-        for k in range(nz):
-            out[i, 0, k] = 0.0
-            out[i, ny, k] = 0.0
-        for j in range(1, ny):
-            for k in range(nz):
-                km = k - 1 if k > 0 else nz - 1
-                kp = k + 1 if k < nz - 1 else 0
-                d = v_star[i, j, k] - v_old[i, j, k]
-                out[i, j, k] = c * (
-                    (v_star[ip, j, k] - v_old[ip, j, k] - 2.0 * d + v_star[im, j, k] - v_old[im, j, k]) * idx2
-                    + (v_star[i, j + 1, k] - v_old[i, j + 1, k] - 2.0 * d
-                       + v_star[i, j - 1, k] - v_old[i, j - 1, k]) * idy2
-                    + (v_star[i, j, kp] - v_old[i, j, kp] - 2.0 * d + v_star[i, j, km] - v_old[i, j, km]) * idz2)
-
-
-@threaded(**_FLAGS)
 def divergence_p(u, v, w, dx, dy, dz, scale, out):
     """out = scale * div(u) at the cell centres."""
     nx, ny, nz = u.shape

@@ -5,7 +5,7 @@ The sub-step is split into the stages that the immersed boundary and the particl
     predictor(k, dt)       u~ = u + dt [2 a nu L u - 2 a G p - g N(u) - z N(u_old) + 2 a f_b]
     (immersed boundary)    u~ += 2 a dt f_ibm, then the extra loops u~ += 2 a dt f_ibm'
                            (ibm.py, writes into ``star``; ibm.loop_stage = predictor)
-    helmholtz(k, dt)       (1 - a dt nu L) u* = u~ - a dt nu L u      (delta form, exact solve)
+    helmholtz(k, dt)       (1 - a dt nu L) u* = u~ - a dt nu L u      (for u* - u, exact solve)
     (extra forcing loops)  u* += 2 a dt f_ibm'                 (only with ibm.loop_stage = helmholtz)
     project(k, dt)         L phi = div u* / (2 a dt); u = u* - 2 a dt G phi; p += phi
 
@@ -88,17 +88,17 @@ class FluidStepper:
         self._n_new, self._n_old = n_old, n_new
 
     def helmholtz(self, k: int, dt: float):
-        """Crank-Nicolson viscous solve in delta form: (1 - c L0) d = c L0 (u~ - u), u* = u~ + d."""
-        g, sol = self.grid, self.solvers
+        """Crank-Nicolson viscous solve for the increment over the sub-step (docs/methods.md §3):
+        (1 - c L0) (u* - u) = u~ - u, i.e. (1 - c L) u* = u~ - c L u, with L0 the Laplacian of
+        homogeneous walls (u~ and u carry the same wall velocity). No Laplacian is evaluated:
+        two array passes and one solve per component."""
+        sol = self.solvers
         s, t = self.state, self.star
         c = ALPHA[k] * dt * self.nu
         for a_star, a_old, tr in ((t.u, s.u, sol.tc), (t.w, s.w, sol.tc), (t.v, s.v, sol.tv)):
-            if tr is sol.tv:
-                op.helmholtz_rhs_v(a_star, a_old, g.dx, g.dy, g.dz, c, tr.real)
-            else:
-                op.helmholtz_rhs_c(a_star, a_old, g.dx, g.dy, g.dz, c, tr.real)
+            np.subtract(a_star, a_old, out=tr.real)
             sol.helmholtz(tr, c)
-            a_star += tr.real
+            np.add(a_old, tr.real, out=a_star)
         if self.ledger is not None:
             self.ledger.fluid_viscous(self, k, dt)
 
