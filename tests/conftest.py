@@ -7,6 +7,19 @@ from rollsphere.discrete.threads import set_threads
 # One thread (and so the serial kernels) for every test unless a test asks for more.
 set_threads(1)
 
+# modules whose tests share the session fixture `quick` without naming it (tests/test_slurm.py
+# asks for it inside its own fixture)
+QUICK_MODULES = {"test_slurm.py"}
+
+
+def pytest_collection_modifyitems(config, items):
+    """The tests of the quick study (those that use the fixture `quick`, and tests/test_slurm.py,
+    which compares against it) in one group: under pytest-xdist's `--dist loadgroup` (pyproject
+    addopts) they run on one worker in file order, so the study runs once per session."""
+    for item in items:
+        if "quick" in getattr(item, "fixturenames", ()) or item.path.name in QUICK_MODULES:
+            item.add_marker(pytest.mark.xdist_group("quick"))
+
 
 @pytest.fixture
 def channel_scene():

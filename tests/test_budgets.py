@@ -74,16 +74,17 @@ def test_paper_scene_budgets_close(tmp_path):
     assert np.abs(t["eq10_step"]["residual"]).max() < 1e-12
     assert np.abs(t["eq15_step"]["residual"]).max() < 1e-12
     assert np.abs(t["eq10_step"]["particle"]).max() > 0.05  # the sphere carries real stress
-    # Eq. 16 closes at the bottom wall up to the phi-weighted viscous stress on the wall row,
-    # where the resting sphere cuts the wall, which is in Eq. 10 only (-3.7e-6 measured with the
-    # tangential lubrication, -3.7e-7 without it, -3.0e-5 with the markers retracted by 0.3 h: the
-    # flow under the sphere differs) and above the
-    # particle layer (round-off, 3.2e-15): both follow from Eq. 10's identity and the kernel's unit
-    # integral
+    # Eq. 16 closes at the bottom wall (with the wall footprint: the stress on the fluid inside
+    # the sphere where its Hertzian contact cuts the wall, which Eq. 10 books as Particle; 3.4e-5
+    # sigma_ref here, markers retracted by 0.3 h) and above the particle layer (round-off,
+    # 3.2e-15): both follow from Eq. 10's identity and the kernel's unit integral
     e16 = t["eq16"]
-    wall_row = t["eq10_step"]["particle_viscous"].iloc[0]
-    assert abs(e16["gap_unsteady"].iloc[0] - wall_row) < 1e-12
-    assert abs(wall_row) < 1e-5
+    e10 = t["eq10_step"]
+    wall_row = e10["particle_viscous"].iloc[0] + e10["particle_convective"].iloc[0]
+    assert e16["wall_footprint"].iloc[0] == pytest.approx(wall_row, abs=1e-15)
+    assert (e16["wall_footprint"].iloc[1:] == 0.0).all()
+    assert abs(e16["gap_unsteady"].iloc[0]) < 1e-12
+    assert abs(e16["gap_unsteady"].iloc[0] + wall_row) > 1e-7  # without the footprint it is open
     assert np.abs(e16["gap_unsteady"][e16["y_over_ly"] > 0.6]).max() < 1e-12
     # the coarse-grained collision force integrates to the force itself (C(0) = 1)
     L = budgets.load_run(tmp_path)["ledger"]

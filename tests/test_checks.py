@@ -247,15 +247,15 @@ TOLERANCES = {
         "eq10_instantaneous.residual": 6.6e-6,     # 2.2e-6
         "sphere_traction": 3.8e-4,                 # 1.26e-4, surface at R + 3 h
     },
-    "paper": {  # 12 cells per diameter, t = 0.25 t_ref: still developing (steady form 0.46)
-        "eq10_step.residual": 1e-12,               # 9.0e-15: round-off
-        "eq15_step.residual": 1e-12,               # 9.0e-16: round-off
-        "checks.particle_stress_gap": 2e-3,        # 6.8e-4 of 0.313
-        "checks.fluid_stress_exact_phi": 3.3e-3,   # 1.09e-3
-        "checks.step_against_instantaneous": 4.3e-2,  # 1.44e-2: the change over a step
-        "eq10_instantaneous.residual": 1.2e-3,     # 4.0e-4
-        "eq16.gap_unsteady_wall": 1e-12,           # 9.1e-15
-        "eq16.gap_unsteady_clear_fluid": 1e-12,    # 2.7e-15
+    "paper": {  # 12 cells per diameter, t = 0.25 t_ref, markers retracted by 0.3 h: still developing
+        "eq10_step.residual": 1e-12,               # 2.6e-15: round-off
+        "eq15_step.residual": 1e-12,               # 2.6e-16: round-off
+        "checks.particle_stress_gap": 6.5e-4,      # 2.15e-4 (6.8e-4 with surface markers)
+        "checks.fluid_stress_exact_phi": 1.2e-3,   # 3.99e-4 (1.09e-3)
+        "checks.step_against_instantaneous": 3.8e-2,  # 1.25e-2: the change over a step (1.44e-2)
+        "eq10_instantaneous.residual": 1.9e-3,     # 6.22e-4 (4.0e-4)
+        "eq16.gap_unsteady_wall": 1e-12,           # 1.9e-15, with the wall footprint
+        "eq16.gap_unsteady_clear_fluid": 1e-12,    # 2.6e-15
     },
 }
 
@@ -308,11 +308,11 @@ def test_fixed_sphere_particle_stress_against_the_traction(clean, name):
 
 
 def test_paper_scene_checks(clean):
-    """The paper scene (12 cells per diameter, t = 0.25 t_ref): the identities to round-off, the
-    particle stress of Eq. 10 against the control box reaching down to the wall (6.8e-4 of 0.313
-    sigma_ref; without the box's unsteady term 0.30: the flow is developing), the instantaneous
-    Eq. 10 at t_end (4.0e-4; steady form 0.46), the fluid-phase stress with the exact phi
-    (1.1e-3) and Eq. 16 at the wall and in the clear fluid (round-off)."""
+    """The paper scene (12 cells per diameter, t = 0.25 t_ref, markers retracted by 0.3 h): the
+    identities to round-off, the particle stress of Eq. 10 against the control box reaching down
+    to the wall (2.2e-4 sigma_ref; the flow is developing, so the box's unsteady term is large),
+    the instantaneous Eq. 10 at t_end (6.2e-4), the fluid-phase stress with the exact phi (4.0e-4)
+    and Eq. 16 at the wall (with the wall footprint) and in the clear fluid (round-off)."""
     v = clean["paper"]
     print({k: f"{v[k]:.2e}" for k in TOLERANCES["paper"]})
     assert failures(v, TOLERANCES["paper"]) == []

@@ -1,6 +1,6 @@
 """Tangential lubrication F_lt (paper Eq. 4, docs/methods.md §6): the log-singular near-contact
 resistance of a sphere sliding or rolling at a wall or at another sphere, counted below the
-resolved gap zeta_res = lubrication_range h.
+resolved gaps zeta_res of its force and torque rows (``tangential_range``).
 
 The wall coefficients are checked against the published small-gap expansions of Chaoui &
 Feuillebois (2003), Q. J. Mech. Appl. Math. 56:381, Tables 11 and 13 (their leading terms are those
@@ -24,8 +24,9 @@ RANGE = 2.0  # tangential_range (and lubrication_range) in h: zeta_res = 0.04
 def model(radii, tangential=True, zeta_min=1e-5, lx=10.0, ly=10.0, lz=10.0, **kw):
     r = np.asarray(radii, dtype=float)
     m = 4.0 / 3.0 * math.pi * r ** 3
+    kw.setdefault("tangential_range", RANGE)
     prm = CollisionParams(mu_f=MU, rho_f=1.0, h=H, zeta_min=zeta_min, lubrication_range=RANGE,
-                          tangential_range=RANGE, tangential_lubrication=tangential, **kw)
+                          tangential_lubrication=tangential, **kw)
     return CollisionModel(prm, r, m, 0.4 * m * r * r, np.ones(r.size, bool), lx, ly, lz)
 
 
@@ -128,3 +129,34 @@ def test_pair_resistance_is_symmetric_positive_and_blind_to_rigid_motion():
     om, U, c = rng.normal(size=3), rng.normal(size=3), rng.normal(size=3)
     v = np.concatenate([U + np.cross(om, xc[0] - c), U + np.cross(om, xc[1] - c), om, om])
     assert np.abs(R @ v).max() < 1e-13 * scale
+
+
+def test_force_and_torque_rows_have_their_own_resolved_gap():
+    """``tangential_range`` as {force, torque}: zeta_res = gap h (R/h)^(1 - exponent) per row
+    (docs/validation_near_wall.md). Below both gaps each row is the single-range law of its own
+    zeta_res; between them only the row with the larger gap acts; beyond both nothing. A number
+    is zeta_res = x h for both rows, as before."""
+    from rollsphere.dynamics.collisions.params import resolved_gap, tangential_rows
+
+    a = 0.5
+    rows = {"force": {"gap": 0.3, "exponent": 0.6}, "torque": {"gap": 0.15, "exponent": 0.5}}
+    zf, zt = resolved_gap(0.3, 0.6, H, a), resolved_gap(0.15, 0.5, H, a)
+    assert zf == pytest.approx(0.3 * H * (a / H) ** 0.4) and zt == pytest.approx(0.15 * H * (a / H) ** 0.5)
+    assert tangential_rows(2.0) == (2.0, 1.0, 2.0, 1.0)
+    assert tangential_rows({"force": {"gap": 0.3}})[:2] == (0.3, tangential_rows({})[1])
+    u, w = [0.2, 0.0, 0.0], [0.0, 0.0, -0.4]
+    for gap in (0.3 * zt, 0.9 * zt):
+        fl, t, _ = wall_forces(gap, u, w, tangential_range=rows)
+        # the same gap with one range at zeta_res,F (force) and one at zeta_res,T (torque)
+        f_only, _, _ = wall_forces(gap, u, w, tangential_range=zf / H)
+        _, t_only, _ = wall_forces(gap, u, w, tangential_range=zt / H)
+        np.testing.assert_allclose(fl, f_only, rtol=1e-12, atol=1e-18)
+        np.testing.assert_allclose(t, t_only, rtol=1e-12, atol=1e-18)
+    # between the two gaps: force row only, continuous at zeta_res,T
+    fl, t, _ = wall_forces(0.5 * (zt + zf), u, w, tangential_range=rows)
+    assert abs(fl[0]) > 0.0 and np.abs(t).max() == 0.0
+    _, t_near, _ = wall_forces(zt * (1 - 1e-6), u, w, tangential_range=rows)
+    _, t_ref, _ = wall_forces(0.5 * zt, u, w, tangential_range=rows)
+    assert np.abs(t_near).max() < 1e-4 * np.abs(t_ref).max()
+    fl, t, _ = wall_forces(1.001 * zf, u, w, tangential_range=rows)
+    assert np.abs(fl).max() == 0.0 and np.abs(t).max() == 0.0

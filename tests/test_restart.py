@@ -162,9 +162,11 @@ def test_resume_with_another_scene_is_refused(reference_run, tmp_path, capsys):
 
 def test_blow_up_exit_3_keeps_checkpoint(tmp_path):
     """A sphere lighter than the fluid with two extra forcing loops (the explicit inner-fluid force
-    feeds back) blows up after a few steps; the run stops with exit 3 and one line, and the last
-    good checkpoint stays."""
+    feeds back) and its markers on the surface blows up after a few steps (retracted by 0.3 h, as
+    in the paper scene, it stays stable: docs/validation_near_wall.md); the run stops with exit 3
+    and one line, and the last good checkpoint stays."""
     res = run_cli(tmp_path, extra=["--set", "particles.0.density_ratio=0.5", "--set", "gravity={}",
+                                   "--set", "ibm.marker_retraction=0",
                                    "--set", "particles.0.position_in_diameters=[1,1,1]",
                                    "--set", "time.t_end=5", "--set", "limits.max_velocity=10",
                                    "--set", "output.checkpoint_every=1"])

@@ -168,15 +168,16 @@ ROLLING_KEYS = {"wall", "gap", "slip_velocity", "rolling_ratio", "force_ratio_ta
 
 
 def test_a_free_sphere_on_the_wall_records_its_contact(tmp_path):
-    """The paper's sphere at 12 cells per diameter to 0.1 t_ref (9 steps): in wall contact at
-    every sample, the contact state in the history of run.h5, and |F_c,t|/|F_c,n| at most mu_s.
-    It sticks first and slides from about 0.05 t_ref on (issue 13: at kinetic friction for the
-    rest of the run), so at t_end the state is "slide" and the force ratio mu_k: the sliding flag
-    and the force parts reach the summary."""
+    """The paper's sphere at 16 cells per diameter to 0.1 t_ref: in wall contact at every
+    sample, the contact state in the history of run.h5, and |F_c,t|/|F_c,n| at most mu_s. It
+    sticks first and slides from about 0.02 t_ref on (issue 13: at kinetic friction for the rest
+    of the run), so at t_end the state is "slide" and the force ratio mu_k: the sliding flag and
+    the force parts reach the summary. (At 12 cells per diameter, with the retracted markers and
+    the fitted resolved gaps of the tangential lubrication, it sticks to 0.3 t_ref at least.)"""
     import h5py
 
     scene = load_scene(REPO / "config/scenes/paper.yaml",
-                       ["grid.cells_per_diameter=12", "time.t_end=0.1", "output.checkpoint_every=0"])
+                       ["grid.cells_per_diameter=16", "time.t_end=0.1", "output.checkpoint_every=0"])
     s = Simulation(scene).run(tmp_path, progress=False)
     r = s["particles"][0]["rolling"]
     assert set(r) == ROLLING_KEYS

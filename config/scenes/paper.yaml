@@ -15,11 +15,10 @@ particles:
     velocity: fluid
     angular_velocity: fluid
     motion: free
-ibm: {forcing: auto, forcing_loops: 2, inner_fluid: integrated}   # auto: cg here (rho_p/rho_f >= 1.5)
-# Markers on the surface. The near-wall validation favours retracting them by 0.3 h [B12]
-# (docs/validation_near_wall.md: c_r at delta/a = 1 +8.1 % on the surface, 0.0 % retracted, at 24
-# cells per diameter); the budget checks and the workflow's expected orders were measured with
-# surface markers and are not yet re-derived for it: --set ibm.marker_retraction=0.3 to try it.
+ibm: {forcing: auto, forcing_loops: 2, inner_fluid: integrated, marker_retraction: 0.3}   # auto: cg here (rho_p/rho_f >= 1.5)
+# Markers retracted by 0.3 h [B12], as the near-wall validation chose (docs/validation_near_wall.md:
+# c_r at delta/a = 1 +8.1 % on the surface, 0.0 % retracted, at 24 cells per diameter); the
+# tangential lubrication's resolved gaps (collisions.tangential_range) are fitted with them.
 time: {t_end: 2.5, unit: t_ref, cfl: 0.5}
 output: {snapshots: [], checkpoint_every: 100}
 budgets: {enabled: true, window_steps: 1}

@@ -48,8 +48,8 @@ CLOSURES = [
      "the same at t_end (the backward d(m u_p)/dt is the extrapolated step-mean force)"),
     ("eq16.gap_unsteady_wall", IDENTITY,
      "Eq. 10's identity with the kernel's unit integral: a coarse-graining that loses part of a "
-     "force (not round-off: the phi-weighted stress on the wall row, where the resting sphere cuts "
-     "the wall, is in Eq. 10 only)"),
+     "force (with the wall footprint: the stress on the fluid inside the sphere where its "
+     "Hertzian contact cuts the wall)"),
     ("eq16.gap_unsteady_clear_fluid", IDENTITY, "the same above the particle layer"),
     ("momentum.total_residual", IDENTITY,
      "the whole channel: driving, wall stresses, IBM reaction, collisions, particle momentum"),

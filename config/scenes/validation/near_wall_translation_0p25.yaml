@@ -1,6 +1,6 @@
 # Near-wall validation, translation at delta/a = 0.25 (issue 13; docs/validation_near_wall.md).
 # Generated from rollsphere.studies.near_wall.scene('translation', 0.25, 24, box=(4, 8, 4), t_end=6)
-# (markers retracted by 0.3 h, which the near-wall runs favour; the paper scene keeps them on the surface; wall clearance 1.5 h).
+# (markers retracted by 0.3 h, which the near-wall runs favour and the paper scene uses; wall clearance 1.5 h).
 # Steady to about 1e-3 at t = 6 (slowest viscous time ly^2/(pi^2 nu) = 6.5);
 # `rollsphere near-wall DIR` gives the coefficients of the steady limit (Aitken).
 # Resolution sweep: --set grid.cells_per_diameter=12 | 16 | 24.
@@ -57,7 +57,7 @@ validation:
   source: Chaoui & Feuillebois, Q. J. Mech. Appl. Math. 56:381 (2003), Tables 9-13 (small-gap expansions
     for delta/a <= 0.1, Pade approximants above; they refine O'Neill, Mathematika 11:67 (1964) and Dean
     & O'Neill, Mathematika 10:13 (1963)); rollsphere.analysis.exact.sphere_wall_resistance
-  note: resolved (markers retracted by 0.3 h) + tangential lubrication below zeta_res = 0.5 h (force_hydro_lubricated); box error and
+  note: resolved (markers retracted by 0.3 h) + tangential lubrication below the resolved gaps of collisions.tangential_range (0.63 h force, 0.50 h torque at 24 cells per diameter; force_hydro_lubricated); box error and
     resolution in docs/validation_near_wall.md
 - quantity: c_t = -particles[0].torque_hydro_lubricated_z / 0.06283185307179587 at t_end
   value: 0.03956

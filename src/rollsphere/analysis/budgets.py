@@ -277,8 +277,9 @@ def clear_fluid_above(run, width=None) -> float:
 
 
 def eq16(eq10: pd.DataFrame, eq15: pd.DataFrame, y_clear: float = math.inf) -> pd.DataFrame:
-    """Mixture balance: External against Fluid + collision stress (- int <F_c^cg> dy); the gap
-    without and with the unsteady terms of both phases; the fluid-phase particle stress beside it.
+    """Mixture balance: External against Fluid + collision stress (- int <F_c^cg> dy) (+ at the
+    wall the stress on the fluid inside particles that overlap it); the gap without and with the
+    unsteady terms of both phases; the fluid-phase particle stress beside it.
 
     The unsteady term of the mixture is that of the fluid outside the particles plus the
     particles'. Eq. 10's unsteady term holds all the fluid, also the fluid inside the particles,
@@ -291,7 +292,14 @@ def eq16(eq10: pd.DataFrame, eq15: pd.DataFrame, y_clear: float = math.inf) -> p
                        "unsteady_fluid": eq10["unsteady"],
                        "unsteady_particle": eq15["acceleration"],
                        "unsteady_inner": eq15["force_inner"]})
-    df["total"] = df["fluid"] + df["collision"]
+    # at the wall plane (row 0) the fluid inside a particle that overlaps the wall (a Hertzian
+    # contact) carries part of the wall stress; Eq. 10 books it in the particle term (its viscous
+    # and convective parts), so it is added back here: the whole wall stress crosses y = 0
+    footprint = np.zeros(len(df))
+    if "particle_ibm" in eq10:
+        footprint[0] = float(eq10["particle"].iloc[0] - eq10["particle_ibm"].iloc[0])
+    df["wall_footprint"] = footprint
+    df["total"] = df["fluid"] + df["collision"] + df["wall_footprint"]
     df["gap"] = df["external"] - df["total"]
     df["gap_unsteady"] = (df["gap"] - df["unsteady_fluid"] - df["unsteady_particle"]
                           + df["unsteady_inner"])

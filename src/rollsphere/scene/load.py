@@ -213,6 +213,9 @@ def validate(raw: dict) -> None:
 def fill_defaults(data, sch):
     """Fill the ``default`` values of the schema into a validated instance (returns a copy)."""
     data = copy.deepcopy(data)
+    for branch in sch.get("oneOf", ()):  # the branch of the instance's kind (a number or an object)
+        if branch.get("type") == "object" and isinstance(data, dict):
+            return fill_defaults(data, branch)
     if sch.get("type") == "object" and isinstance(data, dict):
         for key, sub in sch.get("properties", {}).items():
             if key not in data and "default" in sub:

@@ -242,11 +242,27 @@ properties:
         type: boolean
         default: true
       tangential_range:
-        description: "in grid spacings: the resolved gap zeta_res of the tangential lubrication, below which the grid is taken not to resolve the film's resistance to sliding and rolling (calibrated by the near-wall validation, docs/validation_near_wall.md)"
-        type: number
-        minimum: 0
-        maximum: 10
-        default: 0.5
+        description: "the resolved gaps of the tangential lubrication, below which the grid is taken not to resolve the film's resistance: zeta_res = gap h (R_p/h)^(1 - exponent), one for the force row (resistance to sliding) and one for the torque row (to rotating); a number x means zeta_res = x h for both (exponent 1). Fitted to the resolved contact resistance at 16-48 cells per diameter (docs/validation_near_wall.md)"
+        default: {}
+        oneOf:
+          - {type: number, minimum: 0, maximum: 10}
+          - type: object
+            additionalProperties: false
+            properties:
+              force:
+                type: object
+                additionalProperties: false
+                default: {}
+                properties:
+                  gap: {description: "zeta_res / h at h = R_p", type: number, minimum: 0, maximum: 10, default: 0.265}
+                  exponent: {description: "zeta_res grows like h^exponent", type: number, minimum: 0, maximum: 1, default: 0.653}
+              torque:
+                type: object
+                additionalProperties: false
+                default: {}
+                properties:
+                  gap: {description: "zeta_res / h at h = R_p", type: number, minimum: 0, maximum: 10, default: 0.162}
+                  exponent: {description: "zeta_res grows like h^exponent", type: number, minimum: 0, maximum: 1, default: 0.547}
       contact_steps: {description: "T_c / dt", type: number, minimum: 1, maximum: 1000, default: 10}
       st_crit: {type: number, minimum: 0, default: 5.0}
       substeps:

@@ -40,7 +40,7 @@ def scene(motion: str, gap: float, cells_per_diameter: float, box=(4.0, 4.0, 4.0
           wall_clearance: float = 1.5, marker_retraction: float = 0.3, t_end: float = 4.0,
           dt: float = 0.02) -> dict:
     """The raw scene (before ``scene.resolve``) of one near-wall case; gap = delta / a. Markers
-    retracted by 0.3 h by default (the paper scene keeps them on the surface), wall clearance 1.5 h."""
+    retracted by 0.3 h by default (as in the paper scene), wall clearance 1.5 h."""
     if motion not in MOTIONS:
         raise ValueError(f"motion = {motion!r} must be one of {', '.join(MOTIONS)}")
     if not gap > 0:

@@ -11,9 +11,9 @@ import numpy as np
 
 from ...discrete.geometry import min_image
 from .params import (F_DN, F_DT, F_KN, F_KT, F_STP, F_STQ, F_T0, F_UIN, F_XI, I_P, I_Q,
-                     I_SLIDE, I_TOUCH, N_F, N_I, P_DTFAC, P_KAPPA, P_LAMBDA, P_LUB, P_LUBON,
-                     P_LUBT, P_LUBTON, P_MUF, P_MUK, P_MUS, P_NSTEPS, P_STCRIT, P_TSTAR, P_ZMIN,
-                     WALL_BOTTOM)
+                     I_SLIDE, I_TOUCH, N_F, N_I, P_DTFAC, P_H, P_KAPPA, P_LAMBDA, P_LUB, P_LUBON,
+                     P_LUBT_GF, P_LUBT_GT, P_LUBT_PF, P_LUBT_PT, P_LUBTON, P_MUF, P_MUK, P_MUS,
+                     P_NSTEPS, P_STCRIT, P_TSTAR, P_ZMIN, WALL_BOTTOM)
 
 
 @numba.njit(cache=True)
@@ -109,17 +109,18 @@ def tangential_coefficients(beta):
 
 
 @numba.njit(cache=True)
-def _tangential_half(rp, log_ratio, muf, beta, du0, du1, du2, vp0, vp1, vp2, vq0, vq1, vq2,
+def _tangential_half(rp, log_f, log_t, muf, beta, du0, du1, du2, vp0, vp1, vp2, vq0, vq1, vq2,
                      n0, n1, n2):
     """Force and torque of :func:`tangential_coefficients` on the sphere of radius rp, with du
     the tangential relative velocity and vp, vq the tangential vectors R omega x n of the sphere
-    and of its partner (n towards the partner)."""
+    and of its partner (n towards the partner); log_f and log_t the logarithms of the force and
+    of the torque row."""
     a, bp, bq, cp, cq = tangential_coefficients(beta)
-    cf = -6.0 * math.pi * muf * rp * log_ratio
+    cf = -6.0 * math.pi * muf * rp * log_f
     f0 = cf * (a * du0 + bp * vp0 + bq * vq0)
     f1 = cf * (a * du1 + bp * vp1 + bq * vq1)
     f2 = cf * (a * du2 + bp * vp2 + bq * vq2)
-    ct = -8.0 * math.pi * muf * rp * rp * log_ratio
+    ct = -8.0 * math.pi * muf * rp * rp * log_t
     d = 0.75 * bp
     w0 = d * du0 + cp * vp0 + cq * vq0
     w1 = d * du1 + cp * vp1 + cq * vq1
@@ -129,22 +130,34 @@ def _tangential_half(rp, log_ratio, muf, beta, du0, du1, du2, vp0, vp1, vp2, vq0
 
 
 @numba.njit(cache=True)
+def _resolved_gap(gap, exponent, h, radius):
+    """zeta_res = gap h (R/h)^(1 - exponent) (params.resolved_gap)."""
+    return gap * h * (radius / h) ** (1.0 - exponent)
+
+
+@numba.njit(cache=True)
 def tangential_lubrication(p, q, gap, n0, n1, n2, u, omega, radius, wall_vel, prm, F, T, Fl):
     """F_lt of paper Eq. 4 (docs/methods.md §6) for record (p, q) at gap zeta: the asymptotic
-    resistance less its value at the resolved gap zeta_res = tangential_range h, i.e.
+    resistance less its value at the resolved gap, row by row: the force row counted below
+    zeta_res,F and the torque row below zeta_res,T (``tangential_range``), i.e.
     L = ln(zeta_res / max(zeta, zeta_min)) (the roughness cap of the normal part, also in contact),
     0 beyond zeta_res. Adds the force to F and Fl (p and, opposite, q) and the torques to T."""
-    zres = prm[P_LUBT]
     rp = radius[p]
     if q >= 0:
         rq = radius[q]
-        zmin = prm[P_ZMIN] * 0.5 * (rp + rq)
+        rm = 0.5 * (rp + rq)
     else:
         rq = np.inf
-        zmin = prm[P_ZMIN] * rp
-    if gap >= zres or zres <= zmin:
+        rm = rp
+    zmin = prm[P_ZMIN] * rm
+    h = prm[P_H]
+    zres_f = _resolved_gap(prm[P_LUBT_GF], prm[P_LUBT_PF], h, rm)
+    zres_t = _resolved_gap(prm[P_LUBT_GT], prm[P_LUBT_PT], h, rm)
+    zg = max(gap, zmin)
+    lf = math.log(zres_f / zg) if zg < zres_f else 0.0
+    lt = math.log(zres_t / zg) if zg < zres_t else 0.0
+    if lf == 0.0 and lt == 0.0:
         return
-    lr = math.log(zres / max(gap, zmin))
     if q >= 0:
         du0, du1, du2 = u[p, 0] - u[q, 0], u[p, 1] - u[q, 1], u[p, 2] - u[q, 2]
         vq0 = rq * (omega[q, 1] * n2 - omega[q, 2] * n1)
@@ -162,7 +175,7 @@ def tangential_lubrication(p, q, gap, n0, n1, n2, u, omega, radius, wall_vel, pr
     vp1 = rp * (omega[p, 2] * n0 - omega[p, 0] * n2)
     vp2 = rp * (omega[p, 0] * n1 - omega[p, 1] * n0)
     muf = prm[P_MUF]
-    f0, f1, f2, t0, t1, t2 = _tangential_half(rp, lr, muf, rq / rp, du0, du1, du2, vp0, vp1, vp2,
+    f0, f1, f2, t0, t1, t2 = _tangential_half(rp, lf, lt, muf, rq / rp, du0, du1, du2, vp0, vp1, vp2,
                                               vq0, vq1, vq2, n0, n1, n2)
     _add_pair(F, p, q, f0, f1, f2)
     _add_pair(Fl, p, q, f0, f1, f2)
@@ -172,7 +185,7 @@ def tangential_lubrication(p, q, gap, n0, n1, n2, u, omega, radius, wall_vel, pr
     if q >= 0:
         # the partner's torque: the same law seen from q (n -> -n, R_p <-> R_q); its force is
         # -F_p exactly (checked in the tests)
-        _, _, _, t0, t1, t2 = _tangential_half(rq, lr, muf, rp / rq, -du0, -du1, -du2,
+        _, _, _, t0, t1, t2 = _tangential_half(rq, lf, lt, muf, rp / rq, -du0, -du1, -du2,
                                                -vq0, -vq1, -vq2, -vp0, -vp1, -vp2,
                                                -n0, -n1, -n2)
         T[q, 0] += t0

@@ -112,7 +112,7 @@ class CollisionModel:
                                 / (np.where(fm, self._rho, 1.0) * 2.0 * self.radius), 0.0)
         self._k_grav = np.where(fm, safe_m * params.gravity
                                 * (params.rest_overlap * self.radius) ** -1.5, 0.0)
-        self._reach = params.reach
+        self._reach = params.reach(float(self.radius.max()))
         self.rec_f = np.zeros((0, N_F))
         self.rec_i = np.zeros((0, N_I), dtype=np.int64)
         self.n_pair_searches = 0

@@ -4,7 +4,7 @@ records and of the packed constants that the numba kernels read."""
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import jsonschema
 import numpy as np
@@ -20,7 +20,7 @@ SCENE_SWITCHES = ("tangential_lubrication",)
 
 def _default(key):
     value = _SCENE[key]["default"]
-    if isinstance(value, bool):
+    if isinstance(value, (bool, dict)):
         return value
     return tuple(value) if isinstance(value, list) else float(value)
 
@@ -42,8 +42,24 @@ INT_COLUMNS = ("p", "q", "touching", "sliding")
 
 # packed model constants handed to the kernels
 (P_LAMBDA, P_TSTAR, P_KAPPA, P_DTFAC, P_MUS, P_MUK, P_ZMIN, P_LUB, P_MUF, P_NSTEPS, P_STCRIT,
- P_LUBON, P_LUBTON, P_LUBT) = range(14)
-N_P = 14
+ P_LUBON, P_LUBTON, P_H, P_LUBT_GF, P_LUBT_PF, P_LUBT_GT, P_LUBT_PT) = range(18)
+N_P = 18
+
+
+def tangential_rows(value) -> tuple:
+    """(gap_F, exponent_F, gap_T, exponent_T) of ``collisions.tangential_range``: a number x is
+    zeta_res = x h for both rows (exponent 1); an object gives each row (force, torque) its own."""
+    if isinstance(value, dict):
+        rows = [value.get(r, {}) for r in ("force", "torque")]
+        defaults = _SCENE["tangential_range"]["oneOf"][1]["properties"]
+        return tuple(float(row.get(k, defaults[r]["properties"][k]["default"]))
+                     for r, row in zip(("force", "torque"), rows) for k in ("gap", "exponent"))
+    return float(value), 1.0, float(value), 1.0
+
+
+def resolved_gap(gap: float, exponent: float, h: float, radius: float) -> float:
+    """zeta_res = gap h (R/h)^(1 - exponent) of one row of the tangential lubrication."""
+    return gap * h * (radius / h) ** (1.0 - exponent)
 
 
 
@@ -53,8 +69,9 @@ class CollisionParams:
     """Collision-model parameters (docs/methods.md §6; silicate defaults of [B17]).
 
     ``zeta_min`` is a fraction of the particle radius (of the mean radius for a pair),
-    ``lubrication_range`` and ``tangential_range`` (the resolved gaps of the normal and the
-    tangential lubrication) are in grid spacings ``h``, ``contact_steps`` sets
+    ``lubrication_range`` (the resolved gap of the normal lubrication) is in grid spacings ``h``,
+    ``tangential_range`` gives the resolved gaps of the tangential lubrication's force and torque
+    rows (:func:`tangential_rows`, :func:`resolved_gap`), ``contact_steps`` sets
     ``T_c = contact_steps dt`` with dt the fluid time step. ``gravity`` is |g| (only used for the
     resting-contact stiffness floor ``m_p |g| (rest_overlap R_p)^{-3/2}``). ``lubrication=False``
     switches every lubrication force off (dry tests); so does ``mu_f = 0``.
@@ -71,7 +88,8 @@ class CollisionParams:
     mu_k: float = _default("mu_k")
     zeta_min: float = _default("zeta_min")
     lubrication_range: float = _default("lubrication_range")
-    tangential_range: float = _default("tangential_range")
+    # a number (h) or {force: {gap, exponent}, torque: {...}} (defaults of the schema)
+    tangential_range: object = field(default_factory=lambda: dict(_default("tangential_range")))
     contact_steps: float = _default("contact_steps")
     st_crit: float = _default("st_crit")
     substeps: tuple = _default("substeps")
@@ -92,11 +110,14 @@ class CollisionParams:
                     and not isinstance(v, bool) and math.isfinite(v))
 
         for key in ("mu_f", "rho_f", "h", "gravity", "rest_overlap", *SCENE_KEYS[:-1]):
-            check(num(key), key, "a finite number")
+            if key != "tangential_range" or not isinstance(self.tangential_range, dict):
+                check(num(key), key, "a finite number")
         for key in SCENE_KEYS:  # the scene's ranges
             value = getattr(self, key)
-            value = [int(s) if isinstance(s, np.integer) else s for s in value] \
-                if isinstance(value, (tuple, list)) else float(value)
+            if isinstance(value, (tuple, list)):
+                value = [int(s) if isinstance(s, np.integer) else s for s in value]
+            elif not isinstance(value, dict):
+                value = float(value)
             err = jsonschema.exceptions.best_match(
                 jsonschema.Draft202012Validator(_SCENE[key]).iter_errors(value))
             if err is not None:
@@ -142,18 +163,20 @@ class CollisionParams:
         p[P_STCRIT] = self.st_crit
         lub_on = self.lubrication and self.mu_f > 0.0 and self.lubrication_range > 0.0
         p[P_LUBON] = 1.0 if lub_on else 0.0
-        p[P_LUBT] = self.tangential_range * self.h
-        lubt_on = (self.lubrication and self.mu_f > 0.0 and self.tangential_range > 0.0
-                   and self.tangential_lubrication)
+        p[P_H] = self.h
+        p[P_LUBT_GF], p[P_LUBT_PF], p[P_LUBT_GT], p[P_LUBT_PT] = tangential_rows(self.tangential_range)
+        lubt_on = (self.lubrication and self.mu_f > 0.0 and self.tangential_lubrication
+                   and max(p[P_LUBT_GF], p[P_LUBT_GT]) > 0.0)
         p[P_LUBTON] = 1.0 if lubt_on else 0.0
         return p
 
-    @property
-    def reach(self) -> float:
-        """The gap within which a pair or wall has a record: the larger lubrication range of the
-        two that act (0 without lubrication: only contacts)."""
+    def reach(self, radius: float) -> float:
+        """The gap within which a pair or wall has a record, for particles up to ``radius``: the
+        largest lubrication range that acts (0 without lubrication: only contacts)."""
         p = self.packed()
-        return max(p[P_LUB] if p[P_LUBON] > 0 else 0.0, p[P_LUBT] if p[P_LUBTON] > 0 else 0.0)
+        zres = max(resolved_gap(p[P_LUBT_GF], p[P_LUBT_PF], self.h, radius),
+                   resolved_gap(p[P_LUBT_GT], p[P_LUBT_PT], self.h, radius))
+        return max(p[P_LUB] if p[P_LUBON] > 0 else 0.0, zres if p[P_LUBTON] > 0 else 0.0)
 
 
 def _fit_lambda(e_dry: float) -> float:
