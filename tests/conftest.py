@@ -1,3 +1,8 @@
+import os
+import subprocess
+import sys
+from pathlib import Path
+
 import pytest
 
 from workflow_support import copy_workflow, snakemake
@@ -10,6 +15,22 @@ set_threads(1)
 # modules whose tests share the session fixture `quick` without naming it (tests/test_slurm.py
 # asks for it inside its own fixture)
 QUICK_MODULES = {"test_slurm.py"}
+
+
+def pytest_configure(config):
+    """The whole suite (no test paths given; in the xdist controller, before the workers start):
+    compile the paper scene's kernels once, for one and for two threads (`rollsphere warm`, two
+    processes side by side), into the numba cache the tests share. Without it, on a fresh clone,
+    the workers and the quick study's two snakemake runs compile the same kernels at the same
+    time. `ROLLSPHERE_TEST_WARM=0` skips it."""
+    if (hasattr(config, "workerinput") or config.args_source != pytest.Config.ArgsSource.TESTPATHS
+            or os.environ.get("ROLLSPHERE_TEST_WARM", "1") == "0"):
+        return
+    scene = Path(__file__).resolve().parents[1] / "config" / "scenes" / "paper.yaml"
+    procs = [subprocess.Popen([sys.executable, "-m", "rollsphere", "warm", str(scene), "--threads", n],
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) for n in ("1", "2")]
+    for p in procs:
+        p.wait()
 
 
 def pytest_collection_modifyitems(config, items):
