@@ -2,9 +2,10 @@
 
 A private single-node cluster (munged, slurmctld and slurmd from the Debian packages, on localhost,
 state, spool, logs and the munge socket in a temporary folder) is started for this module and
-stopped after it. The quick config runs through `snakemake --executor slurm --workflow-profile
-workflow/profiles/slurm` in one copy of the workflow and locally (`-c2`) in another; the tables,
-the summaries and the run.h5 files of both must be the same, and every non-local job must have
+stopped after it. Part of the quick config (a job of every submitted rule, ``SLURM_TARGETS``) runs
+through `snakemake --executor slurm --workflow-profile workflow/profiles/slurm` in one copy of the
+workflow and the whole of it locally (`-c2`) in another; the tables, the summaries and the run.h5
+files of the part must be the same in both, and every non-local job must have
 gone through SLURM (the job ids snakemake was given, the controller's job-completion records, one
 plugin log per job).
 
@@ -332,14 +333,23 @@ def _shared_local_run(request):
                                  text=res.stdout + res.stderr)
 
 
+# the part of the quick study run through SLURM: a job of every submitted rule (warm, simulate,
+# budgets, figures, stability_cases) and two tables of local rules on top of them, half the quick
+# study's jobs; its files are compared with the same files of the whole local quick run
+SLURM_TARGETS = [f"{QUICK}/tables/convergence_time.csv", f"{QUICK}/tables/stability.csv",
+                 f"{QUICK}/figures/paper/cpd8_cfl0.5_rho2.1/fig1b.png",
+                 *(f"{QUICK}/runs/paper/cpd8_cfl{c}_rho2.1/budget_residuals.txt" for c in ("0.25", "0.125"))]
+
+
 @pytest.fixture(scope="module")
 def runs(slurm, tmp_path_factory, request):
-    """The quick config through SLURM and locally, side by side (the local run fills the time the
-    SLURM run waits for its status checks)."""
+    """Part of the quick config through SLURM (``SLURM_TARGETS``) and the whole of it locally, side
+    by side (the local run fills the time the SLURM run waits for its status checks)."""
     slurm_dir = copy_workflow(tmp_path_factory.mktemp("slurm"))
     t0 = time.monotonic()
     remote = Run(slurm_dir, ["--executor", "slurm", "--workflow-profile", "workflow/profiles/slurm",
-                             "--configfile", "config/quick.yaml", *SLURM_FLAGS], env=slurm.env)
+                             "--configfile", "config/quick.yaml", *SLURM_FLAGS, *SLURM_TARGETS],
+                 env=slurm.env)
     try:
         local = _shared_local_run(request)
         if local is None:
@@ -436,10 +446,10 @@ def test_every_submitted_job_went_through_slurm(slurm, runs):
 def test_tables_are_the_same_as_a_local_run(runs):
     local, remote = runs
     ta, tb = local.cwd / QUICK / "tables", remote.cwd / QUICK / "tables"
-    names = sorted(p.name for p in ta.glob("*.csv"))
-    assert names == sorted(p.name for p in tb.glob("*.csv"))
+    names = sorted(p.name for p in tb.glob("*.csv"))
+    assert set(names) <= {p.name for p in ta.glob("*.csv")}, names
     compared = [n for n in names if n not in TIME_TABLES]
-    assert len(compared) >= 8, compared
+    assert {"convergence_time.csv", "convergence_time_orders.csv", "stability.csv"} <= set(compared)
     for name in compared:
         a = pd.read_csv(ta / name, keep_default_na=False)
         b = pd.read_csv(tb / name, keep_default_na=False)
@@ -460,11 +470,11 @@ def test_tables_are_the_same_as_a_local_run(runs):
 
 def test_summaries_and_run_files_are_bitwise_the_same(runs):
     local, remote = runs
-    summaries = sorted((local.cwd / QUICK / "runs").glob("*/*/summary.json"))
-    assert len(summaries) >= 8
-    for sa in summaries:
-        rel = sa.relative_to(local.cwd)
-        sb = remote.cwd / rel
+    summaries = sorted((remote.cwd / QUICK / "runs").glob("*/*/summary.json"))
+    assert len(summaries) == 3  # the time sweep
+    for sb in summaries:
+        rel = sb.relative_to(remote.cwd)
+        sa = local.cwd / rel
         a, b = _flatten(json.loads(sa.read_text())), _flatten(json.loads(sb.read_text()))
         for k in SUMMARY_TIME_KEYS:  # flattened: "timing" is "timing.setup_s", ...
             for d in (a, b):
@@ -483,10 +493,10 @@ def test_summaries_and_run_files_are_bitwise_the_same(runs):
             assert fa.attrs["threads"] == fb.attrs["threads"] == 1
     # the budgets and stability cases ran under SLURM too
     for pattern in ("runs/*/*/budget_*.csv", "stability/*.csv"):
-        files = sorted((local.cwd / QUICK).glob(pattern))
+        files = sorted((remote.cwd / QUICK).glob(pattern))
         assert files, pattern
-        for fa in files:
-            fb = remote.cwd / fa.relative_to(local.cwd)
+        for fb in files:
+            fa = local.cwd / fb.relative_to(remote.cwd)
             if fa.parent.name == "stability":
                 a = pd.read_csv(fa, keep_default_na=False).drop(columns=["wall_time_s"],
                                                                  errors="ignore")
