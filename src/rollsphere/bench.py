@@ -160,9 +160,9 @@ def phase_lines(sim, steps: int, per_step_s: float, shares=None) -> list[str]:
 FLUID_SUBSTEP_PASSES = {
     "convection (reads u v w, writes N_u N_v N_w)": 6,
     "predictors u, v, w (each reads a, p, N, N_old, writes a~)": 15,
-    "Helmholtz right-hand sides (each reads a~, a, writes r)": 9,
+    "Helmholtz right-hand sides r = a~ - a (each reads 2, writes 1)": 9,
     "Helmholtz solves (each FFT r -> r^, Thomas r^ twice and its cp, FFT back)": 30,
-    "a* = a~ + d (each reads 2, writes 1)": 9,
+    "a* = a + d (each reads 2, writes 1)": 9,
     "divergence (reads u* v* w*, writes r)": 4,
     "Poisson solve (FFT, Thomas, FFT back)": 10,
     "u = u* copies (each reads 1, writes 1)": 6,
