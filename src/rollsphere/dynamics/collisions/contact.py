@@ -13,7 +13,7 @@ from ...discrete.geometry import min_image
 from .params import (F_DN, F_DT, F_KN, F_KT, F_STP, F_STQ, F_T0, F_UIN, F_XI, I_P, I_Q,
                      I_SLIDE, I_TOUCH, N_F, N_I, P_DTFAC, P_H, P_KAPPA, P_LAMBDA, P_LUB, P_LUBON,
                      P_LUBT_GF, P_LUBT_GT, P_LUBT_PF, P_LUBT_PT, P_LUBTON, P_MUF, P_MUK, P_MUS,
-                     P_NSTEPS, P_STCRIT, P_TSTAR, P_ZMIN, WALL_BOTTOM)
+                     P_NSTEPS, P_STCRIT, P_TSTAR, P_ZMIN, WALL_BOTTOM, resolved_gap)
 
 
 @numba.njit(cache=True)
@@ -130,12 +130,6 @@ def _tangential_half(rp, log_f, log_t, muf, beta, du0, du1, du2, vp0, vp1, vp2, 
 
 
 @numba.njit(cache=True)
-def _resolved_gap(gap, exponent, h, radius):
-    """zeta_res = gap h (R/h)^(1 - exponent) (params.resolved_gap)."""
-    return gap * h * (radius / h) ** (1.0 - exponent)
-
-
-@numba.njit(cache=True)
 def tangential_lubrication(p, q, gap, n0, n1, n2, u, omega, radius, wall_vel, prm, F, T, Fl):
     """F_lt of paper Eq. 4 (docs/methods.md §6) for record (p, q) at gap zeta: the asymptotic
     resistance less its value at the resolved gap, row by row: the force row counted below
@@ -151,8 +145,8 @@ def tangential_lubrication(p, q, gap, n0, n1, n2, u, omega, radius, wall_vel, pr
         rm = rp
     zmin = prm[P_ZMIN] * rm
     h = prm[P_H]
-    zres_f = _resolved_gap(prm[P_LUBT_GF], prm[P_LUBT_PF], h, rm)
-    zres_t = _resolved_gap(prm[P_LUBT_GT], prm[P_LUBT_PT], h, rm)
+    zres_f = resolved_gap(prm[P_LUBT_GF], prm[P_LUBT_PF], h, rm)
+    zres_t = resolved_gap(prm[P_LUBT_GT], prm[P_LUBT_PT], h, rm)
     zg = max(gap, zmin)
     lf = math.log(zres_f / zg) if zg < zres_f else 0.0
     lt = math.log(zres_t / zg) if zg < zres_t else 0.0

@@ -7,6 +7,7 @@ import math
 from dataclasses import dataclass, field
 
 import jsonschema
+import numba
 import numpy as np
 
 from ...scene.load import schema
@@ -57,8 +58,10 @@ def tangential_rows(value) -> tuple:
     return float(value), 1.0, float(value), 1.0
 
 
-def resolved_gap(gap: float, exponent: float, h: float, radius: float) -> float:
-    """zeta_res = gap h (R/h)^(1 - exponent) of one row of the tangential lubrication."""
+@numba.njit(cache=True)
+def resolved_gap(gap, exponent, h, radius):
+    """zeta_res = gap h (R/h)^(1 - exponent) of one row of the tangential lubrication (used by the
+    kernel, ``contact.tangential_lubrication``, and by :meth:`CollisionParams.reach`)."""
     return gap * h * (radius / h) ** (1.0 - exponent)
 
 
