@@ -18,12 +18,13 @@ QUICK_MODULES = {"test_slurm.py"}
 
 
 def pytest_configure(config):
-    """The whole suite (no test paths given; in the xdist controller, before the workers start):
-    compile the paper scene's kernels once, for one and for two threads (`rollsphere warm`, two
+    """The whole suite (no test paths, -k or -m given; in the xdist controller, before the workers
+    start): compile the paper scene's kernels once, for one and for two threads (`rollsphere warm`, two
     processes side by side), into the numba cache the tests share. Without it, on a fresh clone,
     the workers and the quick study's two snakemake runs compile the same kernels at the same
     time. `ROLLSPHERE_TEST_WARM=0` skips it."""
     if (hasattr(config, "workerinput") or config.args_source != pytest.Config.ArgsSource.TESTPATHS
+            or config.option.keyword or config.option.markexpr or config.option.collectonly
             or os.environ.get("ROLLSPHERE_TEST_WARM", "1") == "0"):
         return
     scene = Path(__file__).resolve().parents[1] / "config" / "scenes" / "paper.yaml"
