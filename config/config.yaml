@@ -17,7 +17,7 @@ sweeps:                     # each sweep varies one parameter of the paper run (
     study: convergence
     vary: cells_per_diameter
     levels: [12, 16, 24, 32, 48]
-    threads_at: {48: 2}     # the 48 level as one two-thread job (236 s with two threads, issue 13)
+    threads_at: {48: 2}     # the 48 level as one two-thread job (464 s with two threads in the default study, session 7)
     caption: Resolution sweep at the paper's CFL number.
   time:                     # CFL sweep at 24 cells per diameter; order from the three smallest CFL
     study: convergence
