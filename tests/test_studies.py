@@ -182,3 +182,16 @@ def test_free_text_validation_quantities():
                  "particles[0].velocity_x / U_wall at t_end", "wall_deficit = 1 - omega_ratio",
                  "e_0.1D", "2", "-3 / 4"):
         assert m(s, text) is None, text
+
+
+def test_a_monotone_order_below_one_half_is_no_reference_for_the_errors():
+    """f* of an observed order 0.2 lies far beyond the levels (the last difference times
+    1/(1.5^0.2 - 1) = 11.8 at a ratio of 1.5): the order and f* are reported, the errors are taken
+    against the finest level, as for the non-monotone kinds. At order 1 f* stays the reference."""
+    levels = (1 / 16, 1 / 24, 1 / 36)
+    slow = studies.richardson(levels, synthetic(levels, p=0.2))
+    assert slow.kind == "monotone" and slow.order == pytest.approx(0.2, rel=1e-9)
+    assert slow.extrapolated == pytest.approx(2.0, rel=1e-10)
+    assert slow.reference == synthetic(levels, p=0.2)[-1]
+    fast = studies.richardson(levels, synthetic(levels, p=1.0))
+    assert fast.reference == pytest.approx(2.0, rel=1e-10)

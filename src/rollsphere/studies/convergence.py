@@ -47,6 +47,10 @@ def _sorted_levels(h, f):
 
 
 P_BRACKET = (-20.0, 20.0)
+# below this observed order the extrapolation multiplies the last difference by more than
+# 1/(1.5^0.5 - 1) = 4.4 (at a ratio of 1.5): no order of the method is that low, so the levels are
+# not in the asymptotic range and f* is not a reference for the errors (the finest level is)
+P_MIN_REFERENCE = 0.5
 
 
 def observed_order(h, f) -> float:
@@ -82,7 +86,7 @@ class Richardson:
     order: float          # observed order p (NaN: not monotone)
     extrapolated: float   # f* (NaN when p <= 0 or not monotone)
     kind: str             # monotone | oscillatory | divergent | exact | degenerate
-    reference: float      # f* when available, else the finest level's value
+    reference: float      # f* when available and p >= P_MIN_REFERENCE, else the finest level's value
     gci_fine: float       # grid convergence index of the finest level, 1.25 |f3 - f2| / (r23^p - 1) / |f3|
 
     def as_dict(self):
@@ -112,7 +116,8 @@ def richardson(h, f) -> Richardson:
     denom = math.expm1(p * math.log(h[1] / h[2]))
     ext = finest + (f[2] - f[1]) / denom
     gci = 1.25 * abs(f[2] - f[1]) / denom / abs(finest) if finest != 0 else nan
-    return Richardson(p, float(ext), "monotone", float(ext), gci)
+    ref = float(ext) if p >= P_MIN_REFERENCE else finest
+    return Richardson(p, float(ext), "monotone", ref, gci)
 
 
 def convergence(levels: pd.DataFrame, h_column: str, quantities) -> tuple[pd.DataFrame, pd.DataFrame]:
