@@ -19,8 +19,8 @@ QUICK_MODULES = {"test_slurm.py"}
 
 def pytest_configure(config):
     """The whole suite (no test paths, -k or -m given; in the xdist controller, before the workers
-    start): compile the paper scene's kernels once, for one and for two threads (`rollsphere warm`, two
-    processes side by side), into the numba cache the tests share. Without it, on a fresh clone,
+    start): compile the paper scene's kernels once, for one and for two threads (`rollsphere
+    warm`, two processes side by side), into the numba cache the tests share. Without it, on a fresh clone,
     the workers and the quick study's two snakemake runs compile the same kernels at the same
     time. `ROLLSPHERE_TEST_WARM=0` skips it."""
     if (hasattr(config, "workerinput") or config.args_source != pytest.Config.ArgsSource.TESTPATHS
@@ -28,8 +28,9 @@ def pytest_configure(config):
             or os.environ.get("ROLLSPHERE_TEST_WARM", "1") == "0"):
         return
     scene = Path(__file__).resolve().parents[1] / "config" / "scenes" / "paper.yaml"
-    procs = [subprocess.Popen([sys.executable, "-m", "rollsphere", "warm", str(scene), "--threads", n],
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) for n in ("1", "2")]
+    cmd = [sys.executable, "-m", "rollsphere", "warm", str(scene), "--threads"]
+    procs = [subprocess.Popen(cmd + [n], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+             for n in ("1", "2")]
     for p in procs:
         p.wait()
 

@@ -54,8 +54,9 @@ what = ("resolution D<sub>p</sub>/h at CFL = " + ", ".join(f"{c:g}" for c in lev
         "CFL number at D<sub>p</sub>/h = " + ", ".join(f"{c:g}" for c in levels["cells_per_diameter"].unique()))
 note_orders = ("Observed order p from the three finest levels (general Richardson formula for "
                "unequal refinement ratios), the extrapolated value f*, and the grid convergence index "
-               "of the finest level. The errors are against f*, or against the finest level where p < 0.5 "
-               "(not yet the asymptotic range) or f* is undefined. kind: monotone (p and f* defined), oscillatory (differences change "
+               "of the finest level. The errors are against f*, or against the finest level where "
+               f"p < {studies.P_MIN_REFERENCE:g} (not yet the asymptotic range) or f* is undefined. "
+               "kind: monotone (p and f* defined), oscillatory (differences change "
                "sign: no order; errors against the finest level), divergent (p &le; 0), exact. "
                "Values in solver units (rho<sub>f</sub> = L<sub>y</sub> = u<sub>ref</sub> = 1).")
 show_orders = orders[["quantity", "description", "order", "kind", "extrapolated", "finest", "gci_fine", "levels"]]

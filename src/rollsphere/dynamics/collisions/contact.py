@@ -169,8 +169,8 @@ def tangential_lubrication(p, q, gap, n0, n1, n2, u, omega, radius, wall_vel, pr
     vp1 = rp * (omega[p, 2] * n0 - omega[p, 0] * n2)
     vp2 = rp * (omega[p, 0] * n1 - omega[p, 1] * n0)
     muf = prm[P_MUF]
-    f0, f1, f2, t0, t1, t2 = _tangential_half(rp, lf, lt, muf, rq / rp, du0, du1, du2, vp0, vp1, vp2,
-                                              vq0, vq1, vq2, n0, n1, n2)
+    f0, f1, f2, t0, t1, t2 = _tangential_half(rp, lf, lt, muf, rq / rp, du0, du1, du2,
+                                              vp0, vp1, vp2, vq0, vq1, vq2, n0, n1, n2)
     _add_pair(F, p, q, f0, f1, f2)
     _add_pair(Fl, p, q, f0, f1, f2)
     T[p, 0] += t0

@@ -10,7 +10,7 @@ import jsonschema
 import numba
 import numpy as np
 
-from ...scene.load import schema
+from ...scene.load import fill_defaults, schema
 
 # the collisions section of the scene schema: the one place of the defaults and allowed ranges
 _SCENE = schema()["properties"]["collisions"]["properties"]
@@ -49,12 +49,11 @@ N_P = 18
 
 def tangential_rows(value) -> tuple:
     """(gap_F, exponent_F, gap_T, exponent_T) of ``collisions.tangential_range``: a number x is
-    zeta_res = x h for both rows (exponent 1); an object gives each row (force, torque) its own."""
+    zeta_res = x h for both rows (exponent 1); an object gives each row (force, torque) its own,
+    with the schema's defaults for what it leaves out."""
     if isinstance(value, dict):
-        rows = [value.get(r, {}) for r in ("force", "torque")]
-        defaults = _SCENE["tangential_range"]["oneOf"][1]["properties"]
-        return tuple(float(row.get(k, defaults[r]["properties"][k]["default"]))
-                     for r, row in zip(("force", "torque"), rows) for k in ("gap", "exponent"))
+        rows = fill_defaults(value, _SCENE["tangential_range"])
+        return tuple(float(rows[r][k]) for r in ("force", "torque") for k in ("gap", "exponent"))
     return float(value), 1.0, float(value), 1.0
 
 
