@@ -43,7 +43,8 @@ stability:                  # short runs; unstable = blow-up (non-finite or |u| 
   overrides: []
 
 convergence:
-  quantities: [u_p, omega_p, F_hx, F_cx, F_hx_film, tau_bottom, tau_top, u_bulk, u_slip, rolling_ratio]
+  quantities: [u_p, omega_p, F_hx, F_cx, F_hx_film, F_cx_contact, tau_bottom, tau_bottom_film, tau_top, u_bulk,
+               u_slip, rolling_ratio]
 
 validation:                 # `snakemake validation -c2`
   scenes: config/scenes/validation

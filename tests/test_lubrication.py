@@ -160,3 +160,22 @@ def test_force_and_torque_rows_have_their_own_resolved_gap():
     assert np.abs(t_near).max() < 1e-4 * np.abs(t_ref).max()
     fl, t, _ = wall_forces(1.001 * zf, u, w, tangential_range=rows)
     assert np.abs(fl).max() == 0.0 and np.abs(t).max() == 0.0
+
+
+def test_wall_shear_stress_with_film_gives_each_wall_its_films():
+    """summary.json's tau_w with the films: a film on the bottom wall pulls the wall with -F_l
+    (tau_bottom - F_l,x / A), one on the top wall with -F_l too, which in the mu du/dy convention of
+    the top wall is tau_top + F_l,x / A; a pair film cancels between its two particles."""
+    from types import SimpleNamespace
+
+    from rollsphere.io.outputs import wall_shear_stress_with_film
+
+    grid = SimpleNamespace(lx=2.0, ly=1.0, lz=0.5)
+    f_l = np.array([[-0.3, 0.0, 0.0], [0.2, 0.0, 0.0], [-0.05, 0.0, 0.0], [0.05, 0.0, 0.0]])
+    x = np.array([[0.5, 0.1, 0.2], [1.0, 0.9, 0.2], [1.5, 0.3, 0.2], [1.6, 0.3, 0.2]])
+    sim = SimpleNamespace(grid=grid, particles=SimpleNamespace(x=x),
+                          step_forces={"force_collision_lubrication": f_l})
+    tb, tt = wall_shear_stress_with_film(sim, 0.4, -0.5)
+    assert tb == pytest.approx(0.4 + 0.3 / 1.0, rel=1e-14)
+    assert tt == pytest.approx(-0.5 + 0.2 / 1.0, rel=1e-14)
+    assert wall_shear_stress_with_film(SimpleNamespace(particles=None), 0.4, -0.5) == (0.4, -0.5)

@@ -199,12 +199,12 @@ properties:
       quantities:
         description: quantities of summary.json whose convergence is measured (rollsphere.studies.QUANTITIES)
         type: array
-        items: {enum: [u_p, omega_p, F_hx, F_cx, F_hx_film, tau_bottom, tau_top, u_bulk, u_slip,
-                       rolling_ratio, F_ratio, sliding_fraction]}
+        items: {enum: [u_p, omega_p, F_hx, F_cx, F_hx_film, F_cx_contact, tau_bottom, tau_bottom_film,
+                       tau_top, u_bulk, u_slip, rolling_ratio, F_ratio, sliding_fraction]}
         minItems: 1
         uniqueItems: true
-        default: [u_p, omega_p, F_hx, F_cx, F_hx_film, tau_bottom, tau_top, u_bulk, u_slip,
-                  rolling_ratio]
+        default: [u_p, omega_p, F_hx, F_cx, F_hx_film, F_cx_contact, tau_bottom, tau_bottom_film,
+                  tau_top, u_bulk, u_slip, rolling_ratio]
 
   validation:
     description: the validation target (snakemake validation)

@@ -69,6 +69,9 @@ def particle_summary(sim) -> list:
              # the grid resolves a share of it that grows with resolution, the sum converges
              "force_hydro_with_film": (f["force_hydro"][n]
                                        + f["force_collision_lubrication"][n]).tolist(),
+             # ... and the collision force without them: the contact (Hertz, stick/slip) alone
+             "force_collision_contact": (f["force_collision"][n]
+                                         - f["force_collision_lubrication"][n]).tolist(),
              "first_contact": first_contact(sim, n), "rolling": rolling[n]} for n in range(p.n)]
     if not p.free.all():  # fixed and prescribed particles: what F_lt would add (validation)
         fl, tl = wall_lubrication_model(sim.scene, p, sim.grid.dx)
@@ -80,8 +83,24 @@ def particle_summary(sim) -> list:
     return out
 
 
+def wall_shear_stress_with_film(sim, tb: float, tt: float) -> tuple[float, float]:
+    """tau_w at the bottom and the top wall with the modelled films' share: the film of a particle
+    on a wall pulls the wall with -F_l (mu du/dy convention: tau_bottom - F_l,x / A at the bottom,
+    tau_top + F_l,x / A at the top). The films of particle pairs cancel in the sum over particles;
+    each particle's films are given to the wall of its half of the channel (exact unless a pair's
+    film straddles the mid-plane)."""
+    if sim.particles is None:
+        return tb, tt
+    p, g = sim.particles, sim.grid
+    f_l = sim.step_forces["force_collision_lubrication"][:, 0]
+    lower = p.x[:, 1] < 0.5 * g.ly
+    area = g.lx * g.lz
+    return tb - float(f_l[lower].sum()) / area, tt + float(f_l[~lower].sum()) / area
+
+
 def summary(sim, wall_time: float) -> dict:
     tb, tt = sim.fluid.wall_shear_stress()
+    tb_film, tt_film = wall_shear_stress_with_film(sim, tb, tt)
     div, vmax, _, _ = sim.fluid.statistics()
     it = sim.cg_iterations
     return {
@@ -89,6 +108,7 @@ def summary(sim, wall_time: float) -> dict:
         "wall_time_s": wall_time, "cells": list(sim.grid.shape), "threads": sim.threads,
         "bulk_velocity": sim.fluid.bulk_velocity(),
         "wall_shear_stress_bottom": tb, "wall_shear_stress_top": tt,
+        "wall_shear_stress_bottom_with_film": tb_film, "wall_shear_stress_top_with_film": tt_film,
         "max_divergence": sim.max_divergence, "final_divergence": div, "max_velocity": vmax,
         "reference": sim.scene["reference"], "particles": particle_summary(sim),
         **({"cg_iterations_max": it[0], "cg_iterations_mean": it[1] / max(1, it[2]),

@@ -14,6 +14,10 @@ QUANTITIES = {
     "F_cx": ("particles.0.force_collision.0", r"$F_{c,x}$", "streamwise collision force"),
     "F_hx_film": ("particles.0.force_hydro_with_film.0", r"$F_{h,x} + F_{l,x}$",
                   "streamwise fluid force with the modelled lubrication films"),
+    "F_cx_contact": ("particles.0.force_collision_contact.0", r"$F_{c,x} - F_{l,x}$",
+                     "streamwise contact force (the collision force without the lubrication films)"),
+    "tau_bottom_film": ("wall_shear_stress_bottom_with_film", r"$\tau_{w,bottom} - F_{l,x}/A$",
+                        "bottom wall shear stress with the modelled films' share"),
     "tau_bottom": ("wall_shear_stress_bottom", r"$\tau_{w,bottom}$", "bottom wall shear stress"),
     "tau_top": ("wall_shear_stress_top", r"$\tau_{w,top}$", "top wall shear stress"),
     "u_bulk": ("bulk_velocity", r"$u_b$", "bulk velocity"),
@@ -30,8 +34,8 @@ QUANTITIES = {
 
 
 # the quantities whose convergence order the pipeline reports by default
-CONVERGENCE_QUANTITIES = ("u_p", "omega_p", "F_hx", "F_cx", "F_hx_film", "tau_bottom", "tau_top",
-                          "u_bulk", "u_slip", "rolling_ratio")
+CONVERGENCE_QUANTITIES = ("u_p", "omega_p", "F_hx", "F_cx", "F_hx_film", "F_cx_contact", "tau_bottom",
+                          "tau_bottom_film", "tau_top", "u_bulk", "u_slip", "rolling_ratio")
 
 
 def summary_value(summary: dict, path: str):
