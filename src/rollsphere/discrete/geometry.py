@@ -91,12 +91,15 @@ def particle_box(centre, r, h, offset):
 
 
 @nb.njit(cache=True)
-def inner_integrals(fields, x, radius, h, out_lin, out_ang):
+def inner_integrals(fields, x, radius, h, out_lin, out_ang, out_rows):
     """out_lin[p, c] = sum alpha u_c h^3 and out_ang[p] = sum alpha r x (e_c u_c) h^3 over the
     particle box of each sphere p and component c, with alpha the 8-corner volume fraction
     (``volume_fraction_box``) and r the position relative to the centre (unwrapped). A cell whose
     centre is farther than half its diagonal from the surface has all corners on one side, so
-    alpha is 0 or 1 there and only the cells of that band need the 8-corner rule."""
+    alpha is 0 or 1 there and only the cells of that band need the 8-corner rule. With
+    out_rows of shape (n_p, ny) (not (n_p, 0)), out_rows[p, j] = the u part of cell row j
+    (sum_j out_rows[p, j] = out_lin[p, 0]; the particle-phase stress of ``budgets.py``)."""
+    want_rows = out_rows.shape[1] > 0
     h3 = h * h * h
     half_diag = 0.5 * math.sqrt(3.0) * h
     for p in range(x.shape[0]):
@@ -131,6 +134,7 @@ def inner_integrals(fields, x, radius, h, out_lin, out_ang):
                     zc = x[p, 2] / h - k0 - oz
                     c_lo = max(int(math.floor(zc - half)) - 1, 0)
                     c_hi = min(int(math.ceil(zc + half)) + 2, size)
+                    s_row = s
                     for c in range(c_lo, c_hi):
                         rz = (k0 + c + oz) * h - x[p, 2]
                         q = rx * rx + ry * ry + rz * rz
@@ -153,6 +157,8 @@ def inner_integrals(fields, x, radius, h, out_lin, out_ang):
                         else:
                             t0 += ry * val
                             t1 -= rx * val
+                    if want_rows and comp == 0:
+                        out_rows[p, j] += (s - s_row) * h3
             out_lin[p, comp] += s * h3
             out_ang[p, 0] += t0 * h3
             out_ang[p, 1] += t1 * h3
@@ -214,7 +220,8 @@ def outer_mean_u(fields, x, radius, grid):
     radius = np.asarray(radius, dtype=float)
     lin = np.zeros((len(radius), 3))
     ang = np.zeros((len(radius), 3))
-    inner_integrals(fields, np.ascontiguousarray(x, dtype=float), radius, grid.dx, lin, ang)
+    inner_integrals(fields, np.ascontiguousarray(x, dtype=float), radius, grid.dx, lin, ang,
+                    np.zeros((len(radius), 0)))
     volumes = 4.0 / 3.0 * math.pi * radius ** 3
     return ((fields[0].sum() * (grid.dx * grid.dy * grid.dz) - lin[:, 0].sum())
             / (grid.lx * grid.ly * grid.lz - volumes.sum()))

@@ -336,14 +336,56 @@ def interpolate_markers(field, comp, index, weights, active, out):
 
 
 @nb.njit(cache=True)
-def plane_profile(comp, index, weights, values, active, out):
-    """out[j] += sum_l values_l phi_y(row j): with sum_i phi_x = sum_k phi_z = 1 this is
-    h^3 nx nz times the x-z plane mean of the spread field (used by the budget ledger)."""
+def plane_profile(comp, index, weights, values, active, owner, out):
+    """out[p, j] += sum over the markers l of particle p of values_l phi_y(row j): with
+    sum_i phi_x = sum_k phi_z = 1 this is h^3 nx nz times the x-z plane mean of particle p's part of
+    the spread field (the budget ledger: Eq. 10's IBM term, and the particle-phase stress with the
+    forces at the markers' supports)."""
     for m in range(index.shape[0]):
         if not active[m]:
             continue
+        p = owner[m]
         for b in range(3):
-            out[index[m, comp, 1, b]] += values[m] * weights[m, comp, 1, b]
+            out[p, index[m, comp, 1, b]] += values[m] * weights[m, comp, 1, b]
+
+
+@nb.njit(cache=True)
+def _disc_cdf(t):
+    """Share of a disc seen edge-on below t (in units of its half-height, -1..1): the semicircle
+    law 1/2 + (t sqrt(1 - t^2) + asin t) / pi."""
+    if t <= -1.0:
+        return 0.0
+    if t >= 1.0:
+        return 1.0
+    return 0.5 + (t * math.sqrt(1.0 - t * t) + math.asin(t)) / math.pi
+
+
+@nb.njit(cache=True)
+def marker_rows(comp, owner, xm, unit, fm, dv, active, scale, h, out):
+    """out[p, j] += scale F_l,comp dV_l x (share of marker l's surface patch in cell row j) over
+    the active markers l of particle p: the marker forces where they act on the surface, for the
+    plane-cut particle-phase stress (``analysis/mixture.py``). Marker l stands for the patch of
+    area dV_l / h around it, a disc of radius rho = sqrt(dV_l / (pi h)) tangent to the sphere, whose
+    heights spread over y_l +- rho sqrt(1 - n_y^2) by the semicircle law (a quadrature cell of the
+    surface traction; the poles' patches are flat)."""
+    ny = out.shape[1]
+    for m in range(owner.shape[0]):
+        if not active[m]:
+            continue
+        f = scale * fm[m, comp] * dv[m]
+        half = math.sqrt(dv[m] / (math.pi * h)) * math.sqrt(max(1.0 - unit[m, 1] ** 2, 0.0))
+        y = xm[m, 1]
+        if half < 1e-12 * h:
+            j = min(max(int(math.floor(y / h)), 0), ny - 1)
+            out[owner[m], j] += f
+            continue
+        j0 = min(max(int(math.floor((y - half) / h)), 0), ny - 1)
+        j1 = min(max(int(math.floor((y + half) / h)), 0), ny - 1)
+        below = 0.0
+        for j in range(j0, j1 + 1):
+            top = 1.0 if j == j1 else _disc_cdf(((j + 1) * h - y) / half)
+            out[owner[m], j] += f * (top - below)
+            below = top
 
 
 @dataclass(frozen=True)
@@ -418,6 +460,7 @@ class ImmersedBoundary:
         self.t_ibm_particle = np.zeros((n_p, 3))
         self.ledger = None
         self._scratch = None  # zero fields for the converged forcing, made on first use
+        self._no_rows = np.zeros((n_p, 0))
 
     @property
     def n_markers(self) -> int:
@@ -491,11 +534,13 @@ class ImmersedBoundary:
         s = fluid_state
         return outer_mean_u((s.u, s.v, s.w), x, self.radius, self.grid)
 
-    def inner_integrals(self, fluid_state, x):
-        """(I_u, I_omega) per particle: sum alpha u h^3 and sum alpha r x u h^3 [KF12]."""
+    def inner_integrals(self, fluid_state, x, rows=None):
+        """(I_u, I_omega) per particle: sum alpha u h^3 and sum alpha r x u h^3 [KF12]; with
+        ``rows`` (n_p, ny) also the x part of I_u cell row by cell row, into ``rows``."""
         n_p = len(self.radius)
         lin = np.zeros((n_p, 3))
         ang = np.zeros((n_p, 3))
         inner_integrals((fluid_state.u, fluid_state.v, fluid_state.w),
-                        np.ascontiguousarray(x, dtype=float), self.radius, self.h, lin, ang)
+                        np.ascontiguousarray(x, dtype=float), self.radius, self.h, lin, ang,
+                        self._no_rows if rows is None else rows)
         return lin, ang

@@ -20,6 +20,15 @@ x-momentum equation (pressure gradient, d(uu)/dx, d(uw)/dz, the x and z viscous 
 <dv/dx>) telescopes to zero over a periodic x-z plane. That makes the step-integrated Eq. 10 and
 Eq. 15 of the paper close to round-off (``budgets.py``).
 
+For the particle-phase stress (the locally closed mixture balance, ``budgets.local_mixture``)
+every particle's x impulses are also kept cell row by cell row (``ROW_TERMS``, (n_p, ny)): the
+IBM force where the forcing applies it (the markers' kernel supports, ``ibm.plane_profile``) and
+at the markers' surface patches (``ibm.marker_rows``), the inner-fluid term rho_f
+d/dt of the row's part of the inner integral (or, with the rigid inner fluid, rho_f times the rigid
+acceleration of the row's slice), the buoyant weight and the solid's momentum change rho_p times the
+rigid acceleration, distributed over the slices of the sphere (``sphere_rows``); and the parts
+of the collision force from the bottom and the top wall (``wall_bottom``, ``wall_top``).
+
 The last ``window`` steps are kept (``records``); whole-run totals are kept in ``totals``.
 
 For the balances at one time level (the instantaneous Eqs. 10 and 15 at the end of the run,
@@ -42,10 +51,12 @@ from ..discrete import operators as op
 from ..discrete.geometry import edge_fraction
 from ..discrete.operators import edge_fluxes_phi
 from ..discrete.rk3 import ALPHA, GAMMA, ZETA
-from .ibm import plane_profile
+from .ibm import marker_rows, plane_profile
 
 PROFILE_TERMS = ("viscous", "convective", "viscous_phi", "convective_phi")
 PARTICLE_TERMS = ("ibm", "inner", "gravity", "collision")
+ROW_TERMS = ("ibm", "ibm_surface", "inner", "gravity", "solid")
+WALL_TERMS = ("wall_bottom", "wall_top")
 # step ends kept for the balances at one time level: three states give the second-order
 # backward difference of d/dt, two step averages the second-order extrapolation of a force
 LEVELS = 3
@@ -63,7 +74,24 @@ def _zero_record(ny, n_p):
         for name in ("impulse_ibm", "impulse_inner", "impulse_gravity", "impulse_collision",
                      "momentum_start", "momentum_end", "position_end"):
             rec[name] = np.zeros((n_p, 3))
+        for name in ROW_TERMS:
+            rec[f"rows_{name}"] = np.zeros((n_p, ny))
+        for name in WALL_TERMS:
+            rec[name] = np.zeros((n_p, 3))
     return rec
+
+
+def sphere_rows(y_p, radius, dy, ny):
+    """(V, M) of the slices of spheres at heights y_p (n,) with radii (n,) by the cell rows j
+    (j dy <= y < (j + 1) dy): V[n, j] the volume, M[n, j] its first moment int (y - y_p) dV. The
+    part of a sphere above s = y - y_p has volume pi (R^2 (R - s) - (R^3 - s^3) / 3) and moment
+    pi (R^2 - s^2)^2 / 4 (s clipped to [-R, R])."""
+    y = np.arange(ny + 1) * dy
+    r = np.asarray(radius, dtype=float)[:, None]
+    s = np.clip(y[None, :] - np.asarray(y_p, dtype=float)[:, None], -r, r)
+    v_up = np.pi * (r * r * (r - s) - (r ** 3 - s ** 3) / 3.0)
+    m_up = np.pi * (r * r - s * s) ** 2 / 4.0
+    return v_up[:, :-1] - v_up[:, 1:], m_up[:, :-1] - m_up[:, 1:]
 
 
 class MomentumLedger:
@@ -81,6 +109,12 @@ class MomentumLedger:
         self._phi = None
         self.current = None
         self.levels: deque = deque(maxlen=LEVELS)
+        # the inner integral by rows at the last sub-step (integrated inner fluid) and the
+        # particle velocities before the next update (the solid's momentum change)
+        self.inner_rows = np.zeros((self.n_p, self.grid.ny))
+        self._inner_rows_old = np.zeros((self.n_p, self.grid.ny))
+        self._u_old = np.zeros((self.n_p, 3))
+        self._omega_old = np.zeros((self.n_p, 3))
         self._push_level(time, None)
 
     def _push_level(self, time, rec):
@@ -92,17 +126,27 @@ class MomentumLedger:
         lev.update({f"force_{name}": np.full((n_p, 3), np.nan) for name in PARTICLE_TERMS})
         if n_p:
             lev["momentum"][...] = p.mass[:, None] * p.u
+        if n_p:
+            lev.update({f"rows_{name}": np.full((n_p, ny), np.nan) for name in ROW_TERMS})
+            lev.update({name: np.full((n_p, 3), np.nan) for name in WALL_TERMS})
         if rec is not None:
             duration = rec["duration"][0]
             lev["ibm"][...] = rec["ibm"] / duration
             for name in PARTICLE_TERMS if n_p else ():
                 lev[f"force_{name}"][...] = rec[f"impulse_{name}"] / duration
+            for name in (tuple(f"rows_{n}" for n in ROW_TERMS) + WALL_TERMS) if n_p else ():
+                lev[name][...] = rec[name] / duration
         self.levels.append(lev)
+
+    def start_inner_rows(self, ibm, fluid_state, x):
+        """The inner integral by rows at the start (and after a restart the ledger keeps it)."""
+        if self.n_p:
+            ibm.inner_integrals(fluid_state, x, rows=self._inner_rows_old)
 
     # ------------------------------------------------------------------ state (checkpoints)
     def state_dict(self) -> dict:
         d = {"uv_old": self._uv_old, "uv_phi_old": self._uv_phi_old,
-             "steps": np.array([self.steps])}
+             "steps": np.array([self.steps]), "inner_rows_old": self._inner_rows_old}
         d.update({f"totals/{k}": v for k, v in self.totals.items()})
         for n, rec in enumerate(self.records):
             d.update({f"records/{n:06d}/{k}": v for k, v in rec.items()})
@@ -114,6 +158,8 @@ class MomentumLedger:
         self._uv_old[...] = d["uv_old"]
         self._uv_phi_old[...] = d["uv_phi_old"]
         self.steps = int(d["steps"][0])
+        if "inner_rows_old" in d:  # (older checkpoints: the rows start from the restart's state)
+            self._inner_rows_old[...] = d["inner_rows_old"]
         for k in self.totals:
             self.totals[k][...] = d[f"totals/{k}"]
         names = sorted({key.split("/")[1] for key in d if key.startswith("records/")})
@@ -136,6 +182,8 @@ class MomentumLedger:
         if self.n_p:
             p = self.particles
             rec["momentum_start"][...] = p.mass[:, None] * p.u
+            self._u_old[...] = p.u
+            self._omega_old[...] = p.omega
         self.current = rec
 
     def end_step(self, time):
@@ -196,15 +244,39 @@ class MomentumLedger:
 
     def ibm_force(self, ibm, k, dt, c):
         g = self.grid
-        prof = np.zeros(g.ny)
-        plane_profile(0, ibm.index, ibm.weights, np.ascontiguousarray(ibm.fm[:, 0]) * ibm.dv,
-                      ibm.active, prof)
-        self.current["ibm"] += ibm.rho_f * c * prof / (g.cell_volume * g.nx * g.nz)
-
-    def particle_forces(self, particles, span):
         rec = self.current
+        prof = np.zeros((len(ibm.radius), g.ny))
+        plane_profile(0, ibm.index, ibm.weights, np.ascontiguousarray(ibm.fm[:, 0]) * ibm.dv,
+                      ibm.active, ibm.owner, prof)
+        rec["ibm"] += ibm.rho_f * c * prof.sum(axis=0) / (g.cell_volume * g.nx * g.nz)
+        # the force on the particles, -rho_f F_l dV_l, by rows: where the forcing applies it (the
+        # kernel supports) and at the markers' surface patches
+        rec["rows_ibm"] -= ibm.rho_f * c * prof
+        marker_rows(0, ibm.owner, ibm.xm, ibm.unit, ibm.fm, ibm.dv, ibm.active, -ibm.rho_f * c,
+                    g.dy, rec["rows_ibm_surface"])
+
+    def particle_forces(self, particles, span, inner_fluid="integrated"):
+        """After the particle update of a sub-step of length ``span``: the impulses, and by rows
+        the inner-fluid term, the buoyant weight and the solid's momentum change (x)."""
+        rec, p, g = self.current, particles, self.grid
         for name in PARTICLE_TERMS:
             rec[f"impulse_{name}"] += span * particles.forces[f"force_{name}"]
+        for name in WALL_TERMS:
+            rec[name] += span * particles.forces[f"force_collision_{name}"]
+        vol, mom = sphere_rows(p.x[:, 1], p.radius, g.dy, g.ny)
+        du, dw = p.u - self._u_old, p.omega - self._omega_old
+        # the x momentum change of a rigid slice: V du_x + (dw x m)_x with m = (0, M, 0), plus
+        # the centripetal (w x (w x m))_x = w_x w_y M over the span (Eqs. 2-3 on the slice)
+        rigid = vol * du[:, :1] - mom * dw[:, 2:] + span * mom * (p.omega[:, :1] * p.omega[:, 1:2])
+        rec["rows_solid"] += p.density[:, None] * rigid
+        if inner_fluid == "integrated":
+            rec["rows_inner"] += self.fluid.rho * (self.inner_rows - self._inner_rows_old)
+            self._inner_rows_old[...] = self.inner_rows
+        else:
+            rec["rows_inner"] += self.fluid.rho * rigid
+        rec["rows_gravity"] += span * (p.forces["force_gravity"][:, :1] / p.volume[:, None]) * vol
+        self._u_old[...] = p.u
+        self._omega_old[...] = p.omega
 
     # ------------------------------------------------------------------ closure
     def global_balance(self, rec=None) -> dict:

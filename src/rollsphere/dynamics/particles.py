@@ -28,7 +28,8 @@ MOTION_CODES = {"free": FREE, "fixed": FIXED, "prescribed": PRESCRIBED}
 
 FORCE_NAMES = ("force_ibm", "torque_ibm", "force_inner", "torque_inner", "force_hydro",
                "torque_hydro", "force_gravity", "force_collision", "torque_collision",
-               "force_collision_normal", "force_collision_tangential", "force_collision_lubrication")
+               "force_collision_normal", "force_collision_tangential", "force_collision_lubrication",
+               "force_collision_wall_bottom", "force_collision_wall_top")
 STATE_NAMES = ("position", "velocity", "angular_velocity")
 
 
@@ -75,8 +76,8 @@ class Particles:
     def load_state_dict(self, d: dict):
         for key in ("x", "u", "omega", "inner_lin", "inner_ang"):
             getattr(self, key)[...] = d[key]
-        for k in self.forces:
-            self.forces[k][...] = d[f"forces/{k}"]
+        for k in self.forces:  # (the walls' parts are newer than some checkpoints: 0 there)
+            self.forces[k][...] = d.get(f"forces/{k}", 0.0)
 
     # ------------------------------------------------------------------ the update
     def update(self, span, f_ibm, t_ibm, inner_lin, inner_ang, inner_fluid, collide=None):

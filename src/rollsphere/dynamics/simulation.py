@@ -32,7 +32,7 @@ from ..io.checkpoint import CheckpointError, fault_injection, load_checkpoint, s
 from ..io.outputs import write_outputs
 from .timing import PhaseClock
 from .collisions import collision_model, integrate
-from .collisions.params import I_P, I_Q, I_SLIDE, I_TOUCH
+from .collisions.params import COLLISION_PARTS, I_P, I_Q, I_SLIDE, I_TOUCH
 from .fluid import FluidStepper
 from .health import check_health, check_rigid_inertia
 from .ibm import Forcing, ImmersedBoundary
@@ -109,7 +109,7 @@ class Simulation:
                             inertia, p.free)
             free = p.free
             p.x[free], p.u[free], p.omega[free] = res["x"][free], res["u"][free], res["omega"][free]
-            for part in ("normal", "tangential", "lubrication"):
+            for part in COLLISION_PARTS:
                 p.forces[f"force_collision_{part}"][...] = res[f"force_{part}"]
             return res["force"], res["torque"]
 
@@ -121,6 +121,7 @@ class Simulation:
         self.fluid.ledger = self.ledger
         if self.ibm is not None:
             self.ibm.ledger = self.ledger
+            self.ledger.start_inner_rows(self.ibm, self.fluid.state, self.particles.x)
         return self.ledger
 
     def detach_ledger(self) -> MomentumLedger:
@@ -212,7 +213,10 @@ class Simulation:
         if self.forcing.inner_fluid == "rigid":
             check_rigid_inertia(self)
         sub = span(k, dt)
-        lin, ang = ibm.inner_integrals(self.fluid.state, parts.x)
+        rows = None if self.ledger is None else self.ledger.inner_rows
+        if rows is not None:
+            rows[...] = 0.0
+        lin, ang = ibm.inner_integrals(self.fluid.state, parts.x, rows)
         collide = None
         if self.collisions is not None:
             parts.fluid_off[...] = self.collisions.fluid_forces_off(parts.x)
@@ -221,7 +225,7 @@ class Simulation:
                      self.forcing.inner_fluid, collide)
         self.step_force_block += (sub / dt) * parts.force_block
         if self.ledger is not None:
-            self.ledger.particle_forces(parts, sub)
+            self.ledger.particle_forces(parts, sub, self.forcing.inner_fluid)
 
     def record_history(self):
         """Particle state now and the forces averaged over the last step (RK3 weights)."""

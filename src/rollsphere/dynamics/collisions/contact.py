@@ -266,13 +266,16 @@ def _start_contact(rf, p, q, u_in, t, dt, radius, mass, free, u_crit, k_grav, rh
 
 @numba.njit(cache=True)
 def _evaluate(t, dt, x, u, omega, radius, mass, free, u_crit, k_grav, rho, lx, ly, lz, wall_vel,
-              prm, rec_f, rec_i, F, T, Fn, Ft, Fl):
-    """Collision forces with the current records; starts records of contacts that begin now."""
+              prm, rec_f, rec_i, F, T, Fn, Ft, Fl, Fw):
+    """Collision forces with the current records; starts records of contacts that begin now.
+    Fw[p, 0:3] and Fw[p, 3:6] are the parts of F[p] from the bottom and the top wall (contact and
+    lubrication), which the particle-phase stress places at the walls (``analysis/budgets.py``)."""
     F[:] = 0.0
     T[:] = 0.0
     Fn[:] = 0.0
     Ft[:] = 0.0
     Fl[:] = 0.0
+    Fw[:] = 0.0
     lub_on = prm[P_LUBON] > 0.0
     lubt_on = prm[P_LUBTON] > 0.0
     lub_range = prm[P_LUB]
@@ -280,6 +283,7 @@ def _evaluate(t, dt, x, u, omega, radius, mass, free, u_crit, k_grav, rho, lx, l
         p = rec_i[r, I_P]
         q = rec_i[r, I_Q]
         gap, n0, n1, n2, g0, g1, g2 = _geometry(p, q, x, u, omega, radius, lx, ly, lz, wall_vel)
+        w0, w1, w2 = F[p, 0], F[p, 1], F[p, 2]
         if lubt_on:
             tangential_lubrication(p, q, gap, n0, n1, n2, u, omega, radius, wall_vel, prm, F, T,
                                    Fl)
@@ -287,10 +291,10 @@ def _evaluate(t, dt, x, u, omega, radius, mass, free, u_crit, k_grav, rho, lx, l
         f0 = 0.0
         f1 = 0.0
         f2 = 0.0
-        if gap <= 0.0:
+        if gap <= 0.0 and rec_i[r, I_TOUCH] == 0 and gdn < 0.0:
+            pass  # overlapping but separating: no contact is started
+        elif gap <= 0.0:
             if rec_i[r, I_TOUCH] == 0:
-                if gdn < 0.0:
-                    continue  # overlapping but separating: no contact is started
                 _start_contact(rec_f[r], p, q, gdn, t, dt, radius, mass, free, u_crit, k_grav,
                                rho, prm)
                 rec_i[r, I_TOUCH] = 1
@@ -343,9 +347,12 @@ def _evaluate(t, dt, x, u, omega, radius, mass, free, u_crit, k_grav, rho, lx, l
             c = -6.0 * math.pi * prm[P_MUF] * reff * reff * gdn / max(gap, zmin)
             f0, f1, f2 = c * n0, c * n1, c * n2
             _add_pair(Fl, p, q, f0, f1, f2)
-        else:
-            continue
         _add_pair(F, p, q, f0, f1, f2)
+        if q < 0:
+            o = 0 if q == WALL_BOTTOM else 3
+            Fw[p, o] += F[p, 0] - w0
+            Fw[p, o + 1] += F[p, 1] - w1
+            Fw[p, o + 2] += F[p, 2] - w2
 
 
 @numba.njit(cache=True)

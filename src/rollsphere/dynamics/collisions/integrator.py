@@ -55,7 +55,8 @@ def _heun_correct(delta, x, u, omega, F_ext, T_ext, F0, T0, F1, T1, inv_m, inv_i
 def _forces(t, dt, x, u, omega, radius, mass, free, u_crit, k_grav, rho, lx, ly, lz, wall_vel, prm,
             rec_f, rec_i, reach, pair_search):
     """Records merged with the candidates within reach, then the collision force and torque and
-    the normal, tangential and lubrication parts at (x, u, omega) and time t."""
+    the normal, tangential and lubrication parts and the walls' parts at (x, u, omega) and time
+    t."""
     n = x.shape[0]
     cand = _candidates(x, radius, free, lx, ly, lz, reach, pair_search)
     rec_f, rec_i = _merge(rec_f, rec_i, cand, n)
@@ -64,9 +65,10 @@ def _forces(t, dt, x, u, omega, radius, mass, free, u_crit, k_grav, rho, lx, ly,
     Fn = np.empty((n, 3))
     Ft = np.empty((n, 3))
     Fl = np.empty((n, 3))
+    Fw = np.empty((n, 6))
     _evaluate(t, dt, x, u, omega, radius, mass, free, u_crit, k_grav, rho, lx, ly, lz, wall_vel,
-              prm, rec_f, rec_i, F, T, Fn, Ft, Fl)
-    return rec_f, rec_i, F, T, Fn, Ft, Fl
+              prm, rec_f, rec_i, F, T, Fn, Ft, Fl, Fw)
+    return rec_f, rec_i, F, T, Fn, Ft, Fl, Fw
 
 
 @numba.njit(cache=True)
@@ -76,7 +78,7 @@ def _integrate(t, dt, span, n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, movi
     """The sub-step loop of :func:`integrate` (Heun, springs, wrap; ``moving`` the particles it
     advances, ``free`` the model's); returns x, u, omega, the accumulated
     sum(delta (F_c0 + F_c1)/2) of the force, the torque and the normal, tangential and lubrication
-    parts, and the records."""
+    parts and the bottom and the top wall's parts, and the records."""
     n = x.shape[0]
     delta = span / n_sub
     acc_f = np.zeros((n, 3))
@@ -84,13 +86,15 @@ def _integrate(t, dt, span, n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, movi
     acc_n = np.zeros((n, 3))
     acc_s = np.zeros((n, 3))
     acc_l = np.zeros((n, 3))
+    acc_b = np.zeros((n, 3))
+    acc_w = np.zeros((n, 3))
     for i in range(n_sub):
         ti = t + i * delta
-        rec_f, rec_i, F0, T0, n0, s0, l0 = _forces(ti, dt, x, u, omega, radius, mass, free, u_crit,
+        rec_f, rec_i, F0, T0, n0, s0, l0, w0 = _forces(ti, dt, x, u, omega, radius, mass, free, u_crit,
                                                    k_grav, rho, lx, ly, lz, wall_vel, prm, rec_f,
                                                    rec_i, reach, pair_search)
         x1, u1, w1 = _heun_predict(delta, x, u, omega, F_ext, T_ext, F0, T0, inv_m, inv_i, moving)
-        rec_f, rec_i, F1, T1, n1, s1, l1 = _forces(ti + delta, dt, x1, u1, w1, radius, mass, free,
+        rec_f, rec_i, F1, T1, n1, s1, l1, w1 = _forces(ti + delta, dt, x1, u1, w1, radius, mass, free,
                                                    u_crit, k_grav, rho, lx, ly, lz, wall_vel, prm,
                                                    rec_f, rec_i, reach, pair_search)
         x, u, omega = _heun_correct(delta, x, u, omega, F_ext, T_ext, F0, T0, F1, T1, inv_m, inv_i,
@@ -101,8 +105,10 @@ def _integrate(t, dt, span, n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, movi
                 acc_n[a, d] += half * (n0[a, d] + n1[a, d])
                 acc_s[a, d] += half * (s0[a, d] + s1[a, d])
                 acc_l[a, d] += half * (l0[a, d] + l1[a, d])
+                acc_b[a, d] += half * (w0[a, d] + w1[a, d])
+                acc_w[a, d] += half * (w0[a, d + 3] + w1[a, d + 3])
         rec_f, rec_i = _advance(delta, x, u, omega, radius, lx, ly, lz, wall_vel, prm, rec_f, rec_i,
                                 reach)
-    return x, u, omega, acc_f, acc_t, acc_n, acc_s, acc_l, rec_f, rec_i
+    return x, u, omega, acc_f, acc_t, acc_n, acc_s, acc_l, acc_b, acc_w, rec_f, rec_i
 
 

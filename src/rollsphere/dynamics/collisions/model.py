@@ -11,8 +11,8 @@ import numpy as np
 from .contact import _fluid_off, _start_contact, tangential_lubrication
 from ...discrete.rk3 import SPANS as RK3_SPANS
 from .integrator import _forces, _integrate
-from .params import (F_DN, F_DT, F_KN, F_KT, F_STP, F_STQ, F_UIN, FLOAT_COLUMNS, I_P, I_Q,
-                     I_TOUCH, INT_COLUMNS, N_F, N_I, WALL_BOTTOM, WALL_TOP, CollisionParams)
+from .params import (COLLISION_PARTS, F_DN, F_DT, F_KN, F_KT, F_STP, F_STQ, F_UIN, FLOAT_COLUMNS,
+                     I_P, I_Q, I_TOUCH, INT_COLUMNS, N_F, N_I, WALL_BOTTOM, WALL_TOP, CollisionParams)
 from .search import _pair_candidates
 
 
@@ -133,7 +133,8 @@ class CollisionModel:
         Uses the current records, adds records for pairs/walls that came within reach, and starts
         a record (k_n, d_n, k_t, d_t, u_in, St frozen) for a contact that begins now (gap <= 0,
         not separating). dt is the fluid time step (T_c = contact_steps dt). ``parts`` holds the
-        per-particle normal-contact, tangential and lubrication forces (n,3).
+        per-particle normal-contact, tangential and lubrication forces and the parts from the
+        bottom and the top wall (n,3).
         """
         x = np.ascontiguousarray(x, dtype=np.float64)
         u = np.ascontiguousarray(u, dtype=np.float64)
@@ -141,9 +142,10 @@ class CollisionModel:
         if not dt > 0:
             raise ValueError(f"collisions: dt = {dt!r} must be > 0")
         self.n_pair_searches += self.n > 1
-        self.rec_f, self.rec_i, F, T, Fn, Ft, Fl = _forces(
+        self.rec_f, self.rec_i, F, T, Fn, Ft, Fl, Fw = _forces(
             float(t), float(dt), x, u, omega, *self._kernel_args())
-        return F, T, {"normal": Fn, "tangential": Ft, "lubrication": Fl}
+        return F, T, {"normal": Fn, "tangential": Ft, "lubrication": Fl,
+                      "wall_bottom": Fw[:, :3], "wall_top": Fw[:, 3:]}
 
     def _kernel_args(self):
         """The model's constants and records, in ``_forces``'s order after t, dt, x, u, omega;
@@ -243,7 +245,8 @@ def integrate(model: CollisionModel, t, dt, span, n_sub, x, u, omega, F_ext, T_e
 
     Returns a dict: ``x``, ``u``, ``omega`` (new arrays) and the time averages over the span of
     what was applied, sum(delta (F_c0 + F_c1)/2) / span: ``force``, ``torque``, and per part
-    ``force_normal``, ``force_tangential``, ``force_lubrication``.
+    ``force_normal``, ``force_tangential``, ``force_lubrication``, and the parts from the bottom
+    and the top wall, ``force_wall_bottom``, ``force_wall_top``.
     """
     n_sub = int(n_sub)
     if n_sub < 1:
@@ -268,7 +271,7 @@ def integrate(model: CollisionModel, t, dt, span, n_sub, x, u, omega, F_ext, T_e
         float(t), float(dt), float(span), n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, free,
         *args)
     model.n_pair_searches += 2 * n_sub * (n > 1)
-    names = ("force", "torque", "force_normal", "force_tangential", "force_lubrication")
+    names = ("force", "torque") + tuple(f"force_{part}" for part in COLLISION_PARTS)
     out = {k: v / span for k, v in zip(names, acc)}
     out.update(x=x, u=u, omega=omega)
     return out

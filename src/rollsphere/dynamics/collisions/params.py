@@ -28,6 +28,8 @@ def _default(key):
 # partner codes of the walls in a record's q column
 WALL_BOTTOM = -1
 WALL_TOP = -2
+# the parts of the collision force kept beside it (particles.forces['force_collision_<part>'])
+COLLISION_PARTS = ("normal", "tangential", "lubrication", "wall_bottom", "wall_top")
 
 # explicit fit of [R15] for the adaptive collision time model
 _FIT_A, _FIT_B, _FIT_C, _FIT_ALPHA, _FIT_TAU = 0.716, 0.830, 0.744, 1.111, 3.218

@@ -1,0 +1,187 @@
+"""The mixture balance closed inside the particle layer (issue 15; docs/methods.md §8b).
+
+The paper's Eq. 16 books every particle's net force at its centre (the coarse-grained collision
+force), so inside the layer it leaves a gap. Here each force on a particle acts where it is
+applied, and the stress the solid carries across a plane from where the forces act to the rest of
+the particle is kept, as Weinhart et al. (2012) and Goldhirsch (2010) do for contact forces along
+the branch vectors. For the x-z plane means of the x momentum this is a sum over the cell rows:
+
+    particle_stress(y) = sum over the particles and the rows above y of
+        markers + inner + gravity (+ constraint)  -  solid          (+ top-wall contacts)
+
+where ``markers`` is the IBM force on the particle at the markers of the row (-rho_f F_l dV_l,
+Eq. 6 at the point of application), ``inner`` the inner-fluid term F_r of Eq. 2 in the row's part
+of the particle (rho_f d/dt of the row's inner integral, or rho_f times the rigid acceleration of
+the row's slice), ``gravity`` the buoyant weight of the slice, ``solid`` the slice's momentum
+change rho_p V_row (du_p/dt + dw_p/dt x r + w x (w x r)) (Eqs. 2-3 on the slice), and
+``constraint`` the force that holds a fixed or prescribed particle, at its centre. This is minus
+the force that the part of the particles below y exerts on the part above (the solid's internal
+stress, per plane area). Contacts between particles act on both partners at the same point, so in
+the sum over the particles they cancel at every plane (their stress along the branch vectors is in
+``particle_stress`` of each particle, not in the sum); contacts with the bottom wall act below
+every plane, those with the top wall above every plane. The locally closed balance is
+
+    external + gravity + constraint + top-wall contacts
+        = fluid (gamma-weighted, Eq. 16) + particle_stress + unsteady_fluid + unsteady_particle
+
+with unsteady_fluid the fluid outside the particles (Eq. 10's unsteady term minus ``inner``) and
+unsteady_particle = ``solid``. With Eq. 10 its gap is exactly the phi-weighted fluid stress of Eq. 10
+plus the difference between the spread IBM force of Eq. 10 and the marker forces at their rows:
+what the plane-cut measures is how well the forces at the markers stand for the fluid's force on
+the particle, at every height.
+
+``plane_cut`` is that (no kernel in y); ``kernel`` puts each row's terms at the row centre through
+the folded kernel of Eq. 15 integrated above y (width w R_p), so that w -> 0 gives the plane cut.
+``paper_gap_parts`` splits the gap of the paper's Eq. 16 into what makes it.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from .. import io
+from .budgets import _above, kernel_integral_above, levels_at_end, value_at_end
+
+ROW_TERMS = ("ibm", "ibm_surface", "inner", "gravity", "solid")
+IBM_AT = {"support": "ibm", "surface": "ibm_surface"}
+
+
+def _rows_step(run, window=None):
+    """Averages over the last ``window`` steps of the row terms (n_p, ny), the walls' contact
+    forces (n_p, 3), the particle forces and the momentum change (n_p, 3); x components."""
+    L = run["ledger"]
+    if "step_rows_ibm" not in L:
+        raise io.RunFileError(run.get("path", "run.h5"), "no /ledger/step_rows_* datasets (the "
+                              "locally closed mixture balance needs a run of this version): run again")
+    sl = slice(-window, None) if window else slice(None)
+    T = float(L["step_duration"][sl].sum())
+    rows = {n: L[f"step_rows_{n}"][sl].sum(axis=0) / T for n in ROW_TERMS}
+    walls = {n: L[f"step_{n}"][sl].sum(axis=0)[:, 0] / T for n in ("wall_bottom", "wall_top")}
+    forces = {n: L[f"step_impulse_{n}"][sl].sum(axis=0)[:, 0] / T
+              for n in ("ibm", "inner", "gravity", "collision")}
+    forces["solid"] = (L["step_momentum_end"][sl][-1] - L["step_momentum_start"][sl][0])[:, 0] / T
+    return rows, walls, forces, L["step_position_end"][-1]
+
+
+def _rows_instantaneous(run):
+    """The same at t_end: each step average extrapolated to t_end (``value_at_end``)."""
+    times, _, lev = levels_at_end(run)
+    if "rows_ibm" not in lev:
+        raise io.RunFileError(run.get("path", "run.h5"), "no /ledger/level_rows_* datasets: run again")
+    rows = {n: value_at_end(lev[f"rows_{n}"], times)[0] for n in ROW_TERMS}
+    walls = {n: value_at_end(lev[n], times)[0][:, 0] for n in ("wall_bottom", "wall_top")}
+    forces = {n: value_at_end(lev[f"force_{n}"], times)[0][:, 0]
+              for n in ("ibm", "inner", "gravity", "collision")}
+    forces["solid"] = rows["solid"].sum(axis=1)
+    return rows, walls, forces, np.asarray(run["particle_position"]).reshape(-1, 3)
+
+
+def _placement(g, width, radius):
+    """(n_p, ny) -> (ny + 1,) profile: the sum over the rows above each face (plane cut,
+    ``width`` None) or the rows' values at their centres through the folded kernel integrated
+    above y (width w R_p, ``budgets.kernel_integral_above``)."""
+    y = g.y_face
+    centres = (np.arange(g.ny) + 0.5) * g.dy
+
+    def place(rows):
+        if width is None:
+            return sum(_above(r, 1.0) for r in rows)
+        out = np.zeros_like(y)
+        for r, rad in zip(rows, radius):
+            for j in np.flatnonzero(r):
+                out += r[j] * kernel_integral_above(y, centres[j], width * rad, g.ly)
+        return out
+
+    return place
+
+
+def local_mixture(run, eq10: pd.DataFrame, kind="step", width=None, window=None,
+                  ibm_at="support") -> pd.DataFrame:
+    """The locally closed mixture balance (module docstring) beside ``eq10`` (the same kind:
+    ``eq10_step`` with the same window, or ``eq10_instantaneous``), x momentum, sigma_ref.
+    ``width`` None: plane cut; else the kernel version of width ``width`` R_p. ``ibm_at``: the
+    IBM force where the forcing applies it (``support``) or on the sharp surface (``surface``)."""
+    if ibm_at not in IBM_AT:
+        raise ValueError(f"ibm_at: {ibm_at!r} is not one of {', '.join(IBM_AT)}")
+    g, sc = run["grid"], run["scene"]
+    rows, walls, forces, pos = _rows_step(run, window) if kind == "step" else _rows_instantaneous(run)
+    free = np.asarray(run["particles"]["attrs"]["motion"]) == 0
+    radius = np.asarray(run["particles"]["attrs"]["diameter"]) / 2
+    scale = g.lx * g.lz * sc["reference"]["sigma_ref"]
+    place = _placement(g, width, radius)
+    # a fixed or prescribed particle is held by a force at its centre: the rest of its balance
+    constraint = np.zeros_like(rows["ibm"])
+    for n in np.flatnonzero(~free):
+        j = min(max(int(pos[n, 1] // g.dy), 0), g.ny - 1)
+        constraint[n, j] = forces["solid"][n] - sum(forces[k][n] for k in
+                                                    ("ibm", "inner", "gravity", "collision"))
+    t = {name: place(rows[name]) / scale for name in ROW_TERMS}
+    t["constraint"] = place(constraint) / scale
+    top = float(walls["wall_top"].sum()) / scale * np.ones_like(g.y_face)
+    df = pd.DataFrame({"y": eq10["y"], "y_over_ly": eq10["y_over_ly"]})
+    df["external"] = eq10["external"]
+    df["external_particles"] = t["gravity"] + t["constraint"] + top
+    df["fluid"] = eq10["fluid"]
+    df["particle_hydro"] = t[IBM_AT[ibm_at]]
+    df["particle_inner"] = t["inner"]
+    df["particle_gravity"] = t["gravity"] + t["constraint"]
+    df["collision_top_wall"] = top
+    df["particle_solid"] = t["solid"]
+    # the solid's internal stress, and the stress the inner fluid of the IBM carries (the
+    # phi-weighted fluid stress of Eq. 10: that fluid belongs to the particle through F_r, Eq. 2)
+    df["particle_stress_solid"] = (df["particle_hydro"] + t["inner"] + t["gravity"]
+                                   + t["constraint"] + top - t["solid"])
+    df["particle_stress_inner_fluid"] = eq10["particle_viscous"] + eq10["particle_convective"]
+    df["particle_stress"] = df["particle_stress_solid"] + df["particle_stress_inner_fluid"]
+    df["unsteady_fluid"] = eq10["unsteady"] - t["inner"]
+    df["unsteady_particle"] = t["solid"]
+    df["total"] = df["fluid"] + df["particle_stress"] + df["unsteady_fluid"] + df["unsteady_particle"]
+    df["gap"] = df["external"] + df["external_particles"] - df["total"]
+    return df
+
+
+def paper_gap_parts(run, eq10: pd.DataFrame, eq16: pd.DataFrame, kind="step", window=None,
+                    width=None) -> pd.DataFrame:
+    """The gap of the paper's Eq. 16 (``eq16['gap']``, forces at the centres through the kernel
+    of width ``width`` R_p, default the scene's) split into what makes it (x, sigma_ref):
+    ``hydro_at_surface`` the IBM force at the markers against the same at the centre,
+    ``inner_fluid`` F_r over the particle's rows against at the centre, ``unsteady_fluid`` the
+    fluid outside the particles (the steady form omits it), ``inertia_weight`` (m du_p/dt - F_g) at
+    the centre, ``inner_fluid_stress`` the stress the IBM's inner fluid carries (Eq. 10's phi
+    parts, minus Eq. 16's wall footprint, which is the same at the wall) and ``local`` the gap of
+    the plane-cut balance with the IBM force on the sharp surface.
+    The parts add up to the gap (the particles' Eq. 2 closes F_c = m du/dt - F_IBM - F_r - F_g)."""
+    g, sc = run["grid"], run["scene"]
+    rows, _, forces, pos = _rows_step(run, window) if kind == "step" else _rows_instantaneous(run)
+    free = np.asarray(run["particles"]["attrs"]["motion"]) == 0
+    radius = np.asarray(run["particles"]["attrs"]["diameter"]) / 2
+    width = sc["budgets"]["kernel_width"] if width is None else width
+    scale = g.lx * g.lz * sc["reference"]["sigma_ref"]
+    y = g.y_face
+    cut = _placement(g, None, radius)
+    cg = {k: np.zeros_like(y) for k in ("ibm", "inner", "solid", "gravity")}
+    for n in np.flatnonzero(free):
+        c = kernel_integral_above(y, pos[n, 1], width * radius[n], g.ly)
+        for k in cg:
+            cg[k] += forces[k][n] * c
+    local = local_mixture(run, eq10, kind, None, window, "surface")
+    out = pd.DataFrame({"y": eq10["y"], "y_over_ly": eq10["y_over_ly"], "gap": eq16["gap"]})
+    out["hydro_at_surface"] = (cut(rows["ibm_surface"][free]) - cg["ibm"]) / scale
+    out["inner_fluid"] = (cut(rows["inner"][free]) - cg["inner"]) / scale
+    out["unsteady_fluid"] = local["unsteady_fluid"]
+    out["inertia_weight"] = (cg["solid"] - cg["gravity"]) / scale
+    out["inner_fluid_stress"] = local["particle_stress_inner_fluid"] - eq16["wall_footprint"]
+    out["local"] = local["gap"]
+    out["sum"] = out[["hydro_at_surface", "inner_fluid", "unsteady_fluid", "inertia_weight",
+                      "inner_fluid_stress", "local"]].sum(axis=1)
+    return out
+
+
+def width_sweep(run, eq10: pd.DataFrame, widths, kind="step", window=None,
+                ibm_at="support") -> pd.DataFrame:
+    """max_y |gap| of the kernel version for each width (w R_p), and the plane cut (width 0)."""
+    out = []
+    for w in [None] + [float(w) for w in widths]:
+        gap = local_mixture(run, eq10, kind, w, window, ibm_at)["gap"]
+        out.append({"width": 0.0 if w is None else w, "gap_max": float(np.abs(gap).max())})
+    return pd.DataFrame(out)
