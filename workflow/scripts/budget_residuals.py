@@ -72,6 +72,16 @@ CLOSURES = [
     ("eq16.gap_unsteady_layer", RESULT,
      "the paper's finding: inside the layer the coarse-grained collision stress does not sit where "
      "the IBM forces act"),
+    ("mixture_local.gap", IDENTITY,
+     "the locally closed mixture balance (plane cut, IBM force where the forcing applies it): Eq. 10 "
+     "with each particle's row impulses; a row term dropped or misplaced (a slice of the solid's "
+     "momentum change, the inner fluid's rows, a wall's contact force) opens it"),
+    ("mixture_local_instantaneous.gap", CHECK,
+     "the same at t_end (fields at t_end, row forces extrapolated, d/dt backward): a row term at the "
+     "wrong time or sign"),
+    ("mixture_local_surface.gap", RESULT,
+     "the same with the IBM force on the sharp surface (each marker's surface patch) instead of "
+     "the forcing's kernel supports: how far from its marker the forcing acts, O(h)"),
 ]
 paper = df[df["run"] == sm.params.paper]
 legend = pd.DataFrame([{"closure": c, "kind": k, "what it would catch": what,
@@ -111,6 +121,18 @@ if len(paper) and "eq16.gap_unsteady_wall" in paper and pd.notna(paper.iloc[0]["
         f"up to {r['eq16.gap_unsteady_layer']:.3f} (at y/L<sub>y</sub> = "
         f"{r['eq16.gap_unsteady_layer_y_over_ly']:.3f}): there the hydrodynamic force is spread by the "
         f"kernel, while the fluid-phase particle stress sits where the IBM forces act.")
+if len(paper) and "mixture_local.gap" in paper and pd.notna(paper.iloc[0]["mixture_local.gap"]):
+    r = paper.iloc[0]
+    note += (
+        f"<br><br>With every force where it acts and the particles' internal stress (the new "
+        f"figure beside Fig. 4, fig4_local) the mixture balance closes at every height: largest gap "
+        f"{r['mixture_local.gap']:.1e} step-integrated and {r['mixture_local_instantaneous.gap']:.1e} "
+        f"at t<sub>end</sub>, against {r['eq16.gap']:.3f} for the paper's Eq. 16 (fig4_gap_parts "
+        f"splits that gap: it is the hydrodynamic force acting on the particle's surface, not at its "
+        f"centre). With the IBM force on the sharp surface instead of the forcing's supports the gap "
+        f"is {r['mixture_local_surface.gap']:.1e}; the kernel version of width w R<sub>p</sub> "
+        f"leaves {r['mixture_width_sweep.gap_w1']:.1e} at w = 1 and "
+        f"{r['mixture_width_sweep.gap_w0.25']:.1e} at w = 0.25.")
 legend_note = ("Bookkeeping identities hold to round-off whatever phi is and however a term is split "
                "between the phases; they stay in the report as the proof that the ledger records what "
                "the stepper applied. Physical checks compare a term with a quantity computed another "

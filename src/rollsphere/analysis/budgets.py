@@ -412,6 +412,9 @@ def compute(run_dir, window=None, run=None) -> dict:
         out["eq16_instantaneous"] = eq16(out["eq10_instantaneous"], out["eq15_instantaneous"],
                                          y_clear)
         out["checks"] = checks(run, out["eq10_instantaneous"], out["eq10_step"])
+        from . import mixture  # (it builds on this module's helpers)
+
+        out.update(mixture.tables(run, out, window))
     return out
 
 
@@ -419,8 +422,12 @@ def residual_summary(tables: dict) -> dict:
     """Largest |residual| of each equation (units of sigma_ref)."""
     out = {}
     for name, df in tables.items():
-        if name == "checks":
-            out.update({f"checks.{c}": float(df[c].iloc[0]) for c in df.columns})
+        if name in ("checks", "mixture_checks"):
+            prefix = "checks" if name == "checks" else name
+            out.update({f"{prefix}.{c}": float(df[c].iloc[0]) for c in df.columns})
+            continue
+        if name == "mixture_width_sweep":  # the plane cut (width 0) and each width
+            out.update({f"{name}.gap_w{w:g}": float(v) for w, v in zip(df["width"], df["gap_max"])})
             continue
         for col in ("residual", "residual_steady", "gap", "gap_unsteady"):
             if col in df:

@@ -121,6 +121,7 @@ def local_mixture(run, eq10: pd.DataFrame, kind="step", width=None, window=None,
     df = pd.DataFrame({"y": eq10["y"], "y_over_ly": eq10["y_over_ly"]})
     df["external"] = eq10["external"]
     df["external_particles"] = t["gravity"] + t["constraint"] + top
+    df["external_mixture"] = df["external"] + df["external_particles"]
     df["fluid"] = eq10["fluid"]
     df["particle_hydro"] = t[IBM_AT[ibm_at]]
     df["particle_inner"] = t["inner"]
@@ -136,7 +137,8 @@ def local_mixture(run, eq10: pd.DataFrame, kind="step", width=None, window=None,
     df["unsteady_fluid"] = eq10["unsteady"] - t["inner"]
     df["unsteady_particle"] = t["solid"]
     df["total"] = df["fluid"] + df["particle_stress"] + df["unsteady_fluid"] + df["unsteady_particle"]
-    df["gap"] = df["external"] + df["external_particles"] - df["total"]
+    df["unsteady"] = df["unsteady_fluid"] + df["unsteady_particle"]
+    df["gap"] = df["external_mixture"] - df["total"]
     return df
 
 
@@ -185,3 +187,53 @@ def width_sweep(run, eq10: pd.DataFrame, widths, kind="step", window=None,
         gap = local_mixture(run, eq10, kind, w, window, ibm_at)["gap"]
         out.append({"width": 0.0 if w is None else w, "gap_max": float(np.abs(gap).max())})
     return pd.DataFrame(out)
+
+
+# the widths (R_p) of the kernel version's sweep in ``tables`` (the plane cut is width 0)
+SWEEP_WIDTHS = (2.0, 1.0, 0.5, 0.25, 0.125, 0.0625)
+
+
+def row_checks(run, local: pd.DataFrame, window=None) -> pd.DataFrame:
+    """Checks of the row terms that the balance cannot see (each row term enters it twice, as a
+    force on the particles and as their momentum change, and cancels), one row:
+
+    - ``row_sums``: max over the particles and the terms of |sum over the rows - the particle's
+      total| (the step's IBM, inner-fluid and gravity impulses and its momentum change; the rows
+      come from other code: the kernel weights and the markers' patches by owner, the inner
+      integral by rows, the slices of ``ledger.sphere_rows``), relative to the largest total;
+    - ``stress_at_wall``: |solid's internal stress at y = 0 + the bottom wall's contact force|
+      (a particle on the wall carries its contact force across every plane beneath its centre
+      down to the wall), relative to it;
+    - ``stress_above``: the largest |internal stress| above every particle's reach (nothing of
+      the particles is above)."""
+    g, sc = run["grid"], run["scene"]
+    rows, walls, forces, pos = _rows_step(run, window)
+    free = np.asarray(run["particles"]["attrs"]["motion"]) == 0
+    radius = np.asarray(run["particles"]["attrs"]["diameter"]) / 2
+    worst, big = 0.0, 0.0
+    for name, total in (("ibm", "ibm"), ("ibm_surface", "ibm"), ("inner", "inner"),
+                        ("gravity", "gravity"), ("solid", "solid")):
+        worst = max(worst, float(np.abs(rows[name][free].sum(axis=1) - forces[total][free]).max()))
+        big = max(big, float(np.abs(forces[total][free]).max()))
+    scale = g.lx * g.lz * sc["reference"]["sigma_ref"]
+    wall = -walls["wall_bottom"][free].sum() / scale
+    at_wall = abs(float(local["particle_stress_solid"].iloc[0]) - wall) / max(abs(wall), 1e-300)
+    reach = float(np.max(pos[:, 1] + radius + 2.0 * g.dy))
+    above = local["y"].to_numpy() > reach
+    return pd.DataFrame([{
+        "row_sums": worst / max(big, 1e-300), "stress_at_wall": at_wall,
+        "stress_above": float(np.abs(local["particle_stress_solid"][above]).max()) if above.any()
+        else 0.0}])
+
+
+def tables(run, budget_tables: dict, window=None) -> dict:
+    """The tables of ``budgets.compute`` for the locally closed balance, from its Eq. 10 and 16
+    tables: plane cut step-integrated and at t_end, the IBM force on the sharp surface, the paper
+    gap's parts and the width sweep (step-integrated)."""
+    e10, e10_inst = budget_tables["eq10_step"], budget_tables["eq10_instantaneous"]
+    local = local_mixture(run, e10, "step", None, window)
+    return {"mixture_local": local, "mixture_checks": row_checks(run, local, window),
+            "mixture_local_instantaneous": local_mixture(run, e10_inst, "instantaneous"),
+            "mixture_local_surface": local_mixture(run, e10, "step", None, window, "surface"),
+            "paper_gap_parts": paper_gap_parts(run, e10, budget_tables["eq16"], "step", window),
+            "mixture_width_sweep": width_sweep(run, e10, SWEEP_WIDTHS, "step", window)}

@@ -85,8 +85,10 @@ def sphere_rows(y_p, radius, dy, ny):
     """(V, M) of the slices of spheres at heights y_p (n,) with radii (n,) by the cell rows j
     (j dy <= y < (j + 1) dy): V[n, j] the volume, M[n, j] its first moment int (y - y_p) dV. The
     part of a sphere above s = y - y_p has volume pi (R^2 (R - s) - (R^3 - s^3) / 3) and moment
-    pi (R^2 - s^2)^2 / 4 (s clipped to [-R, R])."""
+    pi (R^2 - s^2)^2 / 4 (s clipped to [-R, R]). The part of a sphere that overlaps a wall (a
+    Hertzian contact) is counted in the wall's row, so that the rows hold the whole sphere."""
     y = np.arange(ny + 1) * dy
+    y[0], y[-1] = -np.inf, np.inf
     r = np.asarray(radius, dtype=float)[:, None]
     s = np.clip(y[None, :] - np.asarray(y_p, dtype=float)[:, None], -r, r)
     v_up = np.pi * (r * r * (r - s) - (r ** 3 - s ** 3) / 3.0)

@@ -9,7 +9,7 @@ import pandas as pd
 from .atomic import atomic_outputs, hdf5_output
 from .provenance import provenance, write_provenance_attrs
 
-BUDGETS_FORMAT = "rollsphere-budgets-1"
+BUDGETS_FORMAT = "rollsphere-budgets-2"  # 2: the locally closed mixture balance
 
 
 def write_budgets(run_dir, tables: dict, scene: dict | None = None, wall_time_s: float | None = None):

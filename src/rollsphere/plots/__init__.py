@@ -4,7 +4,10 @@ from __future__ import annotations
 
 # the paper's figures and the budget table each one draws (fig1b: the velocity field, none)
 FIGURE_TABLES = {"fig1b": None, "fig3a": "eq10_step", "fig3b": "eq15_step", "fig3c": "eq10_step",
-                 "fig3d": "eq10_step", "fig4": "eq16"}
+                 "fig3d": "eq10_step", "fig4": "eq16",
+                 # beyond the paper (issue 15): the mixture balance closed inside the layer, and
+                 # what makes the gap of Fig. 4
+                 "fig4_local": "mixture_local", "fig4_gap_parts": "paper_gap_parts"}
 FIGURES = tuple(FIGURE_TABLES)
 
 

@@ -100,6 +100,20 @@ PROFILE_FIGURES = {
              [("external", "external", "k-"), ("fluid", "fluid", "C0-"),
               ("collision", "collision", "C3-"), ("total", "fluid + collision", "C4--"),
               ("particle_fluid_phase", "particle (fluid phase)", "C1:"), ("gap", "gap", "r:")]),
+    "fig4_local": (FIGURE_TABLES["fig4_local"], "Mixture balance closed inside the layer\n"
+                   "(plane cut, the particles' internal stress)",
+                   [("external_mixture", "external", "k-"), ("fluid", "fluid", "C0-"),
+                    ("particle_stress", "particle (internal stress)", "C3-"),
+                    ("unsteady", "unsteady", "C2--"), ("total", "total", "C4--"),
+                    ("gap", "gap", "r:")]),
+    "fig4_gap_parts": (FIGURE_TABLES["fig4_gap_parts"], "The gap of Fig. 4, by its parts",
+                       [("gap", "gap (Fig. 4)", "k-"),
+                        ("hydro_at_surface", "$F_{IBM}$ at the surface, not the centre", "C0-"),
+                        ("unsteady_fluid", "unsteady fluid", "C2--"),
+                        ("inner_fluid_stress", "inner fluid's stress", "C1-"),
+                        ("inertia_weight", r"$m_p du_p/dt - F_g$ at the centre", "C4:"),
+                        ("inner_fluid", "$F_r$ over the volume", "C5:"),
+                        ("local", "sharp surface against the forcing's supports", "r:")]),
 }
 
 
