@@ -45,7 +45,8 @@ def test_quick_figures_exist(quick):
     cfg = yaml.safe_load((work / "config/quick.yaml").read_text())
     cpd = cfg["paper"]["cells_per_diameter"]
     paper = work / QUICK / "figures" / "paper" / f"cpd{cpd:g}_cfl0.5_rho2.1"
-    figures = [paper / f"{n}.png" for n in ("fig1b", "fig3a", "fig3b", "fig3c", "fig3d", "fig4")]
+    figures = [paper / f"{n}.png" for n in ("fig1b", "fig3a", "fig3b", "fig3c", "fig3d", "fig4",
+                                            "fig4_local", "fig4_gap_parts")]
     figures += [work / QUICK / "figures" / f"{n}.png" for n in (
         "convergence_space", "convergence_time", "runtime_error", "density_sweep",
         "density_history", "stability_map")]
@@ -188,7 +189,7 @@ def test_quick_report_holds_every_figure_and_table(quick):
     assert report.is_file() and report.stat().st_size > 100_000
     text = report.read_text(errors="replace")
     for name in ("fig1b.png", "fig3a.png", "fig3b.png", "fig3c.png", "fig3d.png", "fig4.png",
-                 "convergence_space.html", "convergence_time.html", "convergence_space.png",
+                 "fig4_local.png", "fig4_gap_parts.png", "convergence_space.html", "convergence_time.html", "convergence_space.png",
                  "convergence_time.png", "runtime_error.html", "runtime_error.png",
                  "density_sweep.html", "density_sweep.png", "density_history.png",
                  "stability.html", "stability_map.png", "budget_residuals.html",

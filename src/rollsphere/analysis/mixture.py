@@ -203,21 +203,22 @@ def row_checks(run, local: pd.DataFrame, window=None) -> pd.DataFrame:
       integral by rows, the slices of ``ledger.sphere_rows``), relative to the largest total;
     - ``stress_at_wall``: |solid's internal stress at y = 0 + the bottom wall's contact force|
       (a particle on the wall carries its contact force across every plane beneath its centre
-      down to the wall), relative to it;
+      down to the wall), relative to it (to the largest force when nothing touches the wall);
     - ``stress_above``: the largest |internal stress| above every particle's reach (nothing of
       the particles is above)."""
     g, sc = run["grid"], run["scene"]
     rows, walls, forces, pos = _rows_step(run, window)
-    free = np.asarray(run["particles"]["attrs"]["motion"]) == 0
     radius = np.asarray(run["particles"]["attrs"]["diameter"]) / 2
     worst, big = 0.0, 0.0
     for name, total in (("ibm", "ibm"), ("ibm_surface", "ibm"), ("inner", "inner"),
                         ("gravity", "gravity"), ("solid", "solid")):
-        worst = max(worst, float(np.abs(rows[name][free].sum(axis=1) - forces[total][free]).max()))
-        big = max(big, float(np.abs(forces[total][free]).max()))
+        worst = max(worst, float(np.abs(rows[name].sum(axis=1) - forces[total]).max()))
+        big = max(big, float(np.abs(forces[total]).max()))
     scale = g.lx * g.lz * sc["reference"]["sigma_ref"]
-    wall = -walls["wall_bottom"][free].sum() / scale
-    at_wall = abs(float(local["particle_stress_solid"].iloc[0]) - wall) / max(abs(wall), 1e-300)
+    wall = -walls["wall_bottom"].sum() / scale
+    # relative to the contact force, or to the largest force when nothing touches the wall
+    ref = abs(wall) if wall != 0.0 else max(big / scale, 1e-300)
+    at_wall = abs(float(local["particle_stress_solid"].iloc[0]) - wall) / ref
     reach = float(np.max(pos[:, 1] + radius + 2.0 * g.dy))
     above = local["y"].to_numpy() > reach
     return pd.DataFrame([{
