@@ -125,7 +125,7 @@ def rigid_inner_errors(cpd, across_period=True):
                 r[0] = (r[0] + N * h / 2) % (N * h) - N * h / 2  # the nearest image
                 fields.append(np.ascontiguousarray(up[comp] + np.cross(om, np.stack(r, -1))[..., comp]))
             lin, ang = np.zeros((1, 3)), np.zeros((1, 3))
-            inner_integrals(tuple(fields), c[None], np.array([R]), h, lin, ang, np.zeros((1, 0)))
+            inner_integrals(tuple(fields), c[None], np.array([R]), h, lin, ang, np.zeros((1, 0, 0)))
             e_lin = np.abs(lin[0] / (4 / 3 * math.pi * R ** 3) - up).max() / np.abs(up).max()
             e_ang = np.abs(ang[0] / (8 * math.pi * R ** 5 / 15) - om).max() / np.abs(om).max()
             worst = np.maximum(worst, [e_lin, e_ang])

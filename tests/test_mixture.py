@@ -147,3 +147,79 @@ def test_local_mixture_rejects_an_unknown_placement(short):
     _, run, t, _ = short
     with pytest.raises(ValueError, match="ibm_at"):
         mixture.local_mixture(run, t["eq10_step"], ibm_at="centre")
+
+
+def resting_pile_scene(t_end=4.0):
+    """Six spheres (rho_p/rho_f = 2.5) in two touching rows on the bottom wall of a box 3 x 3 x 2
+    D_p, periodic in x so that the rows are closed rings (each top sphere in the pocket of two
+    bottom ones), settling under gravity in still fluid (mu = 0.1, |g| = 1) at 8 cells per
+    diameter, dt = 0.01."""
+    s3 = math.sqrt(3) / 2
+    sphere = {"diameter": 1.0, "density_ratio": 2.5, "velocity": [0, 0, 0],
+              "angular_velocity": [0, 0, 0], "motion": "free"}
+    places = [[0.5 + k, 0.5, 1.0] for k in range(3)] + [[(1.0 + k) % 3, 0.5 + s3, 1.0]
+                                                        for k in range(3)]
+    from rollsphere.scene import resolve
+    return resolve({
+        "name": "resting-pile", "domain": {"size_in_diameters": [3, 3, 2]},
+        "grid": {"cells_per_diameter": 8}, "fluid": {"density": 1.0, "viscosity": 0.1},
+        "gravity": {"vector": [0.0, -1.0, 0.0]}, "initial": {"flow": "rest"},
+        "particles": [dict(sphere, position_in_diameters=p) for p in places],
+        "time": {"t_end": t_end, "dt": 0.01}, "budgets": {"enabled": True, "window_steps": 1},
+        "output": {"checkpoint_every": 0}})
+
+
+def test_resting_pile_carries_the_weight_of_the_grains_above(tmp_path):
+    """The particle-phase normal stress of a resting pile (the force the parts of the grains below
+    each plane exert on the parts above, from the ledger's rows, ``mixture.particle_load``) is the
+    buoyant weight of the grains above that plane per unit area, computed here from the positions
+    with the exact slices: to 1.9e-4 (step-integrated) and 2.2e-4 (at t_end) of its value at the
+    wall at t = 4 (2.3e-6 at t = 6: what is left is the pile's last motion, m du/dt 1.2e-4 and
+    the fluid's force 2.7e-5 at t = 4). Contacts between grains cancel in the sum over the grains,
+    the bottom wall's lie below every plane."""
+    sim, run, tables = run_tables(resting_pile_scene(), tmp_path)
+    g = run["grid"]
+    pos = np.asarray(run["particle_position"]).reshape(-1, 3)
+    R, drho = 0.5, 1.5
+    # (the caps of the bottom spheres that overlap the wall count at the wall, as in the rows)
+    planes = np.concatenate([[-10.0], g.y_face[1:]])
+    exact_above = np.array([sum(exact.sphere_slab_volume(y, 10.0, yp, R) for yp in pos[:, 1])
+                            for y in planes]) * drho * 1.0 / (g.lx * g.lz)
+    w0 = exact_above[0]
+    assert w0 == pytest.approx(6 * drho * math.pi / 6 / 6, rel=1e-12)
+    for kind, tol in (("step", 6e-4), ("instantaneous", 6.7e-4)):
+        load = mixture.particle_load(run, kind)
+        err = np.abs(load["load"].to_numpy() - exact_above).max() / w0
+        print(kind, f"{err:.2e}")
+        assert err < tol
+    # the wall carries the whole pile: the bottom wall's contact forces are its buoyant weight
+    wall = run["ledger"]["step_wall_bottom"][-1][:, 1].sum() / run["ledger"]["step_duration"][-1]
+    assert wall / (g.lx * g.lz) == pytest.approx(w0, rel=6e-4)
+    with pytest.raises(ValueError, match="ibm_at"):
+        mixture.particle_load(run, ibm_at="centre")
+
+
+def test_mutation_weight_at_the_centre_turns_the_pile_red(monkeypatch, tmp_path):
+    """Each grain's buoyant weight and momentum booked at its centre row instead of over its
+    slices: the rows still add up to the totals, but the load at the planes through the grains is
+    off the weight above them by 0.24 of its wall value (0.087 with the true slices at t = 1, when
+    the pile still moves)."""
+    def centre_rows(y_p, radius, dy, ny):
+        vol, mom = _sphere_rows(y_p, radius, dy, ny)
+        at_centre = np.zeros_like(vol)
+        rows = np.minimum((np.asarray(y_p) // dy).astype(int), ny - 1)
+        at_centre[np.arange(len(rows)), rows] = vol.sum(axis=1)
+        return at_centre, mom
+
+    _sphere_rows = ledger_module.sphere_rows
+    monkeypatch.setattr(ledger_module, "sphere_rows", centre_rows)
+    _, run, t = run_tables(resting_pile_scene(t_end=1.0), tmp_path)
+    g = run["grid"]
+    pos = np.asarray(run["particle_position"]).reshape(-1, 3)
+    planes = np.concatenate([[-10.0], g.y_face[1:]])
+    exact_above = np.array([sum(exact.sphere_slab_volume(y, 10.0, yp, 0.5) for yp in pos[:, 1])
+                            for y in planes]) * 1.5 / (g.lx * g.lz)
+    err = np.abs(mixture.particle_load(run)["load"].to_numpy() - exact_above).max() / exact_above[0]
+    print(f"{err:.3f}")
+    assert err > 0.16
+    assert budgets.residual_summary(t)["mixture_checks.row_sums"] < 1e-12

@@ -46,31 +46,32 @@ ROW_TERMS = ("ibm", "ibm_surface", "inner", "gravity", "solid")
 IBM_AT = {"support": "ibm", "surface": "ibm_surface"}
 
 
-def _rows_step(run, window=None):
+def _rows_step(run, window=None, comp=0):
     """Averages over the last ``window`` steps of the row terms (n_p, ny), the walls' contact
-    forces (n_p, 3), the particle forces and the momentum change (n_p, 3); x components."""
+    forces, the particle forces and the momentum change (n_p,); component ``comp`` (0: x, 1: y)."""
     L = run["ledger"]
     if "step_rows_ibm" not in L:
         raise io.RunFileError(run.get("path", "run.h5"), "no /ledger/step_rows_* datasets (the "
                               "locally closed mixture balance needs a run of this version): run again")
     sl = slice(-window, None) if window else slice(None)
     T = float(L["step_duration"][sl].sum())
-    rows = {n: L[f"step_rows_{n}"][sl].sum(axis=0) / T for n in ROW_TERMS}
-    walls = {n: L[f"step_{n}"][sl].sum(axis=0)[:, 0] / T for n in ("wall_bottom", "wall_top")}
-    forces = {n: L[f"step_impulse_{n}"][sl].sum(axis=0)[:, 0] / T
+    rows = {n: L[f"step_rows_{n}"][sl].sum(axis=0)[comp] / T for n in ROW_TERMS}
+    walls = {n: L[f"step_{n}"][sl].sum(axis=0)[:, comp] / T for n in ("wall_bottom", "wall_top")}
+    forces = {n: L[f"step_impulse_{n}"][sl].sum(axis=0)[:, comp] / T
               for n in ("ibm", "inner", "gravity", "collision")}
-    forces["solid"] = (L["step_momentum_end"][sl][-1] - L["step_momentum_start"][sl][0])[:, 0] / T
+    forces["solid"] = (L["step_momentum_end"][sl][-1]
+                       - L["step_momentum_start"][sl][0])[:, comp] / T
     return rows, walls, forces, L["step_position_end"][-1]
 
 
-def _rows_instantaneous(run):
+def _rows_instantaneous(run, comp=0):
     """The same at t_end: each step average extrapolated to t_end (``value_at_end``)."""
     times, _, lev = levels_at_end(run)
     if "rows_ibm" not in lev:
         raise io.RunFileError(run.get("path", "run.h5"), "no /ledger/level_rows_* datasets: run again")
-    rows = {n: value_at_end(lev[f"rows_{n}"], times)[0] for n in ROW_TERMS}
-    walls = {n: value_at_end(lev[n], times)[0][:, 0] for n in ("wall_bottom", "wall_top")}
-    forces = {n: value_at_end(lev[f"force_{n}"], times)[0][:, 0]
+    rows = {n: value_at_end(lev[f"rows_{n}"], times)[0][comp] for n in ROW_TERMS}
+    walls = {n: value_at_end(lev[n], times)[0][:, comp] for n in ("wall_bottom", "wall_top")}
+    forces = {n: value_at_end(lev[f"force_{n}"], times)[0][:, comp]
               for n in ("ibm", "inner", "gravity", "collision")}
     forces["solid"] = rows["solid"].sum(axis=1)
     return rows, walls, forces, np.asarray(run["particle_position"]).reshape(-1, 3)
@@ -139,6 +140,36 @@ def local_mixture(run, eq10: pd.DataFrame, kind="step", width=None, window=None,
     df["total"] = df["fluid"] + df["particle_stress"] + df["unsteady_fluid"] + df["unsteady_particle"]
     df["unsteady"] = df["unsteady_fluid"] + df["unsteady_particle"]
     df["gap"] = df["external_mixture"] - df["total"]
+    return df
+
+
+def particle_load(run, kind="step", window=None, ibm_at="support") -> pd.DataFrame:
+    """The wall-normal (y) balance of the particle phase at the y-faces (sigma_ref): ``load`` =
+    sum_n T_n,y / A, the force the parts of the particles below y exert on the parts above (the
+    particle-phase normal stress, positive in compression), from each particle's slices (``solid``
+    the slices' momentum change, ``hydro`` the IBM and inner-fluid forces above y, ``weight_above``
+    minus the buoyant weight of the slices above y, ``collision_top_wall``); contacts between
+    particles cancel in the sum, the bottom wall's lie below every plane. For grains at rest in
+    still fluid, load = weight_above (``residual``): the grains above each height rest on it."""
+    if ibm_at not in IBM_AT:
+        raise ValueError(f"ibm_at: {ibm_at!r} is not one of {', '.join(IBM_AT)}")
+    g, sc = run["grid"], run["scene"]
+    rows, walls, forces, pos = (_rows_step(run, window, 1) if kind == "step"
+                                else _rows_instantaneous(run, 1))
+    radius = np.asarray(run["particles"]["attrs"]["diameter"]) / 2
+    scale = g.lx * g.lz * sc["reference"]["sigma_ref"]
+    place = _placement(g, None, radius)
+    free = np.asarray(run["particles"]["attrs"]["motion"]) == 0
+    if not free.all():
+        raise ValueError("particle_load: every particle must be free (a held particle's support "
+                         "force has no place in the wall-normal balance)")
+    df = pd.DataFrame({"y": g.y_face, "y_over_ly": g.y_face / g.ly})
+    df["weight_above"] = -place(rows["gravity"]) / scale
+    df["hydro"] = (place(rows[IBM_AT[ibm_at]]) + place(rows["inner"])) / scale
+    df["solid"] = place(rows["solid"]) / scale
+    df["collision_top_wall"] = float(walls["wall_top"].sum()) / scale
+    df["load"] = df["solid"] - df["hydro"] + df["weight_above"] - df["collision_top_wall"]
+    df["residual"] = df["load"] - df["weight_above"]
     return df
 
 

@@ -97,9 +97,11 @@ def inner_integrals(fields, x, radius, h, out_lin, out_ang, out_rows):
     (``volume_fraction_box``) and r the position relative to the centre (unwrapped). A cell whose
     centre is farther than half its diagonal from the surface has all corners on one side, so
     alpha is 0 or 1 there and only the cells of that band need the 8-corner rule. With
-    out_rows of shape (n_p, ny) (not (n_p, 0)), out_rows[p, j] = the u part of cell row j
-    (sum_j out_rows[p, j] = out_lin[p, 0]; the particle-phase stress of ``budgets.py``)."""
-    want_rows = out_rows.shape[1] > 0
+    out_rows of shape (n_p, C, ny) (C = 0: none), out_rows[p, c, j] = the part of out_lin[p, c]
+    (c < C) in cell row j, the v points of face j (and of the top wall face) counted in row j
+    (the particle-phase stress of ``analysis/mixture.py``)."""
+    n_rows = out_rows.shape[1]
+    last_row = out_rows.shape[2] - 1
     h3 = h * h * h
     half_diag = 0.5 * math.sqrt(3.0) * h
     for p in range(x.shape[0]):
@@ -157,8 +159,8 @@ def inner_integrals(fields, x, radius, h, out_lin, out_ang, out_rows):
                         else:
                             t0 += ry * val
                             t1 -= rx * val
-                    if want_rows and comp == 0:
-                        out_rows[p, j] += (s - s_row) * h3
+                    if comp < n_rows:
+                        out_rows[p, comp, min(j, last_row)] += (s - s_row) * h3
             out_lin[p, comp] += s * h3
             out_ang[p, 0] += t0 * h3
             out_ang[p, 1] += t1 * h3
@@ -221,7 +223,7 @@ def outer_mean_u(fields, x, radius, grid):
     lin = np.zeros((len(radius), 3))
     ang = np.zeros((len(radius), 3))
     inner_integrals(fields, np.ascontiguousarray(x, dtype=float), radius, grid.dx, lin, ang,
-                    np.zeros((len(radius), 0)))
+                    np.zeros((len(radius), 0, 0)))
     volumes = 4.0 / 3.0 * math.pi * radius ** 3
     return ((fields[0].sum() * (grid.dx * grid.dy * grid.dz) - lin[:, 0].sum())
             / (grid.lx * grid.ly * grid.lz - volumes.sum()))

@@ -460,7 +460,7 @@ class ImmersedBoundary:
         self.t_ibm_particle = np.zeros((n_p, 3))
         self.ledger = None
         self._scratch = None  # zero fields for the converged forcing, made on first use
-        self._no_rows = np.zeros((n_p, 0))
+        self._no_rows = np.zeros((n_p, 0, 0))
 
     @property
     def n_markers(self) -> int:
@@ -536,7 +536,7 @@ class ImmersedBoundary:
 
     def inner_integrals(self, fluid_state, x, rows=None):
         """(I_u, I_omega) per particle: sum alpha u h^3 and sum alpha r x u h^3 [KF12]; with
-        ``rows`` (n_p, ny) also the x part of I_u cell row by cell row, into ``rows``."""
+        ``rows`` (n_p, C, ny) also the first C components of I_u cell row by cell row."""
         n_p = len(self.radius)
         lin = np.zeros((n_p, 3))
         ang = np.zeros((n_p, 3))

@@ -21,7 +21,7 @@ x-momentum equation (pressure gradient, d(uu)/dx, d(uw)/dz, the x and z viscous 
 Eq. 15 of the paper close to round-off (``budgets.py``).
 
 For the particle-phase stress (the locally closed mixture balance, ``budgets.local_mixture``)
-every particle's x impulses are also kept cell row by cell row (``ROW_TERMS``, (n_p, ny)): the
+every particle's x and y impulses are also kept cell row by cell row (``ROW_TERMS``, (2, n_p, ny)): the
 IBM force where the forcing applies it (the markers' kernel supports, ``ibm.plane_profile``) and
 at the markers' surface patches (``ibm.marker_rows``), the inner-fluid term rho_f
 d/dt of the row's part of the inner integral (or, with the rigid inner fluid, rho_f times the rigid
@@ -56,6 +56,7 @@ from .ibm import marker_rows, plane_profile
 PROFILE_TERMS = ("viscous", "convective", "viscous_phi", "convective_phi")
 PARTICLE_TERMS = ("ibm", "inner", "gravity", "collision")
 ROW_TERMS = ("ibm", "ibm_surface", "inner", "gravity", "solid")
+ROW_COMPONENTS = 2  # x and y (the wall-normal balance of the particles)
 WALL_TERMS = ("wall_bottom", "wall_top")
 # step ends kept for the balances at one time level: three states give the second-order
 # backward difference of d/dt, two step averages the second-order extrapolation of a force
@@ -75,7 +76,7 @@ def _zero_record(ny, n_p):
                      "momentum_start", "momentum_end", "position_end"):
             rec[name] = np.zeros((n_p, 3))
         for name in ROW_TERMS:
-            rec[f"rows_{name}"] = np.zeros((n_p, ny))
+            rec[f"rows_{name}"] = np.zeros((ROW_COMPONENTS, n_p, ny))
         for name in WALL_TERMS:
             rec[name] = np.zeros((n_p, 3))
     return rec
@@ -113,8 +114,8 @@ class MomentumLedger:
         self.levels: deque = deque(maxlen=LEVELS)
         # the inner integral by rows at the last sub-step (integrated inner fluid) and the
         # particle velocities before the next update (the solid's momentum change)
-        self.inner_rows = np.zeros((self.n_p, self.grid.ny))
-        self._inner_rows_old = np.zeros((self.n_p, self.grid.ny))
+        self.inner_rows = np.zeros((self.n_p, ROW_COMPONENTS, self.grid.ny))
+        self._inner_rows_old = np.zeros((self.n_p, ROW_COMPONENTS, self.grid.ny))
         self._u_old = np.zeros((self.n_p, 3))
         self._omega_old = np.zeros((self.n_p, 3))
         self._push_level(time, None)
@@ -129,7 +130,8 @@ class MomentumLedger:
         if n_p:
             lev["momentum"][...] = p.mass[:, None] * p.u
         if n_p:
-            lev.update({f"rows_{name}": np.full((n_p, ny), np.nan) for name in ROW_TERMS})
+            lev.update({f"rows_{name}": np.full((ROW_COMPONENTS, n_p, ny), np.nan)
+                        for name in ROW_TERMS})
             lev.update({name: np.full((n_p, 3), np.nan) for name in WALL_TERMS})
         if rec is not None:
             duration = rec["duration"][0]
@@ -247,15 +249,21 @@ class MomentumLedger:
     def ibm_force(self, ibm, k, dt, c):
         g = self.grid
         rec = self.current
-        prof = np.zeros((len(ibm.radius), g.ny))
-        plane_profile(0, ibm.index, ibm.weights, np.ascontiguousarray(ibm.fm[:, 0]) * ibm.dv,
-                      ibm.active, ibm.owner, prof)
-        rec["ibm"] += ibm.rho_f * c * prof.sum(axis=0) / (g.cell_volume * g.nx * g.nz)
-        # the force on the particles, -rho_f F_l dV_l, by rows: where the forcing applies it (the
-        # kernel supports) and at the markers' surface patches
-        rec["rows_ibm"] -= ibm.rho_f * c * prof
-        marker_rows(0, ibm.owner, ibm.xm, ibm.unit, ibm.fm, ibm.dv, ibm.active, -ibm.rho_f * c,
-                    g.dy, rec["rows_ibm_surface"])
+        for comp in range(ROW_COMPONENTS):
+            # the v lattice has ny + 1 rows of supports (faces); the top wall face goes to row ny - 1
+            prof = np.zeros((len(ibm.radius), g.ny + comp))
+            plane_profile(comp, ibm.index, ibm.weights,
+                          np.ascontiguousarray(ibm.fm[:, comp]) * ibm.dv, ibm.active, ibm.owner, prof)
+            if comp:
+                prof[:, -2] += prof[:, -1]
+                prof = prof[:, :-1]
+            else:
+                rec["ibm"] += ibm.rho_f * c * prof.sum(axis=0) / (g.cell_volume * g.nx * g.nz)
+            # the force on the particles, -rho_f F_l dV_l, by rows: where the forcing applies it
+            # (the kernel supports) and at the markers' surface patches
+            rec["rows_ibm"][comp] -= ibm.rho_f * c * prof
+            marker_rows(comp, ibm.owner, ibm.xm, ibm.unit, ibm.fm, ibm.dv, ibm.active,
+                        -ibm.rho_f * c, g.dy, rec["rows_ibm_surface"][comp])
 
     def particle_forces(self, particles, span, inner_fluid="integrated"):
         """After the particle update of a sub-step of length ``span``: the impulses, and by rows
@@ -266,17 +274,21 @@ class MomentumLedger:
         for name in WALL_TERMS:
             rec[name] += span * particles.forces[f"force_collision_{name}"]
         vol, mom = sphere_rows(p.x[:, 1], p.radius, g.dy, g.ny)
-        du, dw = p.u - self._u_old, p.omega - self._omega_old
-        # the x momentum change of a rigid slice: V du_x + (dw x m)_x with m = (0, M, 0), plus
-        # the centripetal (w x (w x m))_x = w_x w_y M over the span (Eqs. 2-3 on the slice)
-        rigid = vol * du[:, :1] - mom * dw[:, 2:] + span * mom * (p.omega[:, :1] * p.omega[:, 1:2])
-        rec["rows_solid"] += p.density[:, None] * rigid
+        du, dw, w = p.u - self._u_old, p.omega - self._omega_old, p.omega
+        # the momentum change of a rigid slice: V du + dw x m with m = (0, M, 0), plus the
+        # centripetal w x (w x m) over the span (Eqs. 2-3 on the slice): x: V du_x - dw_z M +
+        # w_x w_y M; y: V du_y - (w_x^2 + w_z^2) M
+        rigid = np.stack([vol * du[:, :1] - mom * dw[:, 2:] + span * mom * (w[:, :1] * w[:, 1:2]),
+                          vol * du[:, 1:2] - span * mom * (w[:, :1] ** 2 + w[:, 2:] ** 2)])
+        rec["rows_solid"] += p.density[None, :, None] * rigid
         if inner_fluid == "integrated":
-            rec["rows_inner"] += self.fluid.rho * (self.inner_rows - self._inner_rows_old)
+            change = self.inner_rows - self._inner_rows_old
+            rec["rows_inner"] += self.fluid.rho * np.moveaxis(change, 1, 0)
             self._inner_rows_old[...] = self.inner_rows
         else:
             rec["rows_inner"] += self.fluid.rho * rigid
-        rec["rows_gravity"] += span * (p.forces["force_gravity"][:, :1] / p.volume[:, None]) * vol
+        weight = p.forces["force_gravity"][:, :ROW_COMPONENTS] / p.volume[:, None]
+        rec["rows_gravity"] += span * weight.T[:, :, None] * vol[None]
         self._u_old[...] = p.u
         self._omega_old[...] = p.omega
 
