@@ -96,6 +96,18 @@ def _placement(g, width, radius):
     return place
 
 
+def _constraint(run, rows, forces, pos, g):
+    """(n_p, ny): the force that holds a fixed or prescribed particle (the rest of its balance),
+    at its centre's row; zero for the free ones."""
+    free = np.asarray(run["particles"]["attrs"]["motion"]) == 0
+    out = np.zeros_like(rows["ibm"])
+    for n in np.flatnonzero(~free):
+        j = min(max(int(pos[n, 1] // g.dy), 0), g.ny - 1)
+        out[n, j] = forces["solid"][n] - sum(forces[k][n] for k in
+                                             ("ibm", "inner", "gravity", "collision"))
+    return out
+
+
 def local_mixture(run, eq10: pd.DataFrame, kind="step", width=None, window=None,
                   ibm_at="support") -> pd.DataFrame:
     """The locally closed mixture balance (module docstring) beside ``eq10`` (the same kind:
@@ -106,18 +118,11 @@ def local_mixture(run, eq10: pd.DataFrame, kind="step", width=None, window=None,
         raise ValueError(f"ibm_at: {ibm_at!r} is not one of {', '.join(IBM_AT)}")
     g, sc = run["grid"], run["scene"]
     rows, walls, forces, pos = _rows_step(run, window) if kind == "step" else _rows_instantaneous(run)
-    free = np.asarray(run["particles"]["attrs"]["motion"]) == 0
     radius = np.asarray(run["particles"]["attrs"]["diameter"]) / 2
     scale = g.lx * g.lz * sc["reference"]["sigma_ref"]
     place = _placement(g, width, radius)
-    # a fixed or prescribed particle is held by a force at its centre: the rest of its balance
-    constraint = np.zeros_like(rows["ibm"])
-    for n in np.flatnonzero(~free):
-        j = min(max(int(pos[n, 1] // g.dy), 0), g.ny - 1)
-        constraint[n, j] = forces["solid"][n] - sum(forces[k][n] for k in
-                                                    ("ibm", "inner", "gravity", "collision"))
     t = {name: place(rows[name]) / scale for name in ROW_TERMS}
-    t["constraint"] = place(constraint) / scale
+    t["constraint"] = place(_constraint(run, rows, forces, pos, g)) / scale
     top = float(walls["wall_top"].sum()) / scale * np.ones_like(g.y_face)
     df = pd.DataFrame({"y": eq10["y"], "y_over_ly": eq10["y_over_ly"]})
     df["external"] = eq10["external"]
@@ -148,7 +153,8 @@ def particle_load(run, kind="step", window=None, ibm_at="support") -> pd.DataFra
     sum_n T_n,y / A, the force the parts of the particles below y exert on the parts above (the
     particle-phase normal stress, positive in compression), from each particle's slices (``solid``
     the slices' momentum change, ``hydro`` the IBM and inner-fluid forces above y, ``weight_above``
-    minus the buoyant weight of the slices above y, ``collision_top_wall``); contacts between
+    minus the buoyant weight of the slices above y, ``collision_top_wall``, ``constraint`` what
+    holds a fixed or prescribed particle, at its centre); contacts between
     particles cancel in the sum, the bottom wall's lie below every plane. For grains at rest in
     still fluid, load = weight_above (``residual``): the grains above each height rest on it."""
     if ibm_at not in IBM_AT:
@@ -159,16 +165,14 @@ def particle_load(run, kind="step", window=None, ibm_at="support") -> pd.DataFra
     radius = np.asarray(run["particles"]["attrs"]["diameter"]) / 2
     scale = g.lx * g.lz * sc["reference"]["sigma_ref"]
     place = _placement(g, None, radius)
-    free = np.asarray(run["particles"]["attrs"]["motion"]) == 0
-    if not free.all():
-        raise ValueError("particle_load: every particle must be free (a held particle's support "
-                         "force has no place in the wall-normal balance)")
     df = pd.DataFrame({"y": g.y_face, "y_over_ly": g.y_face / g.ly})
     df["weight_above"] = -place(rows["gravity"]) / scale
     df["hydro"] = (place(rows[IBM_AT[ibm_at]]) + place(rows["inner"])) / scale
     df["solid"] = place(rows["solid"]) / scale
     df["collision_top_wall"] = float(walls["wall_top"].sum()) / scale
-    df["load"] = df["solid"] - df["hydro"] + df["weight_above"] - df["collision_top_wall"]
+    df["constraint"] = place(_constraint(run, rows, forces, pos, g)) / scale
+    df["load"] = (df["solid"] - df["hydro"] + df["weight_above"] - df["collision_top_wall"]
+                  - df["constraint"])
     df["residual"] = df["load"] - df["weight_above"]
     return df
 
@@ -261,11 +265,13 @@ def row_checks(run, local: pd.DataFrame, window=None) -> pd.DataFrame:
 def tables(run, budget_tables: dict, window=None) -> dict:
     """The tables of ``budgets.compute`` for the locally closed balance, from its Eq. 10 and 16
     tables: plane cut step-integrated and at t_end, the IBM force on the sharp surface, the paper
-    gap's parts and the width sweep (step-integrated)."""
+    gap's parts and the width sweep (step-integrated), and the particles' wall-normal load
+    (``particle_load``)."""
     e10, e10_inst = budget_tables["eq10_step"], budget_tables["eq10_instantaneous"]
     local = local_mixture(run, e10, "step", None, window)
     return {"mixture_local": local, "mixture_checks": row_checks(run, local, window),
             "mixture_local_instantaneous": local_mixture(run, e10_inst, "instantaneous"),
             "mixture_local_surface": local_mixture(run, e10, "step", None, window, "surface"),
             "paper_gap_parts": paper_gap_parts(run, e10, budget_tables["eq16"], "step", window),
-            "mixture_width_sweep": width_sweep(run, e10, SWEEP_WIDTHS, "step", window)}
+            "mixture_width_sweep": width_sweep(run, e10, SWEEP_WIDTHS, "step", window),
+            "particle_load_y": particle_load(run, "step", window)}
