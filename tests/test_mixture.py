@@ -223,3 +223,34 @@ def test_mutation_weight_at_the_centre_turns_the_pile_red(monkeypatch, tmp_path)
     print(f"{err:.3f}")
     assert err > 0.16
     assert budgets.residual_summary(t)["mixture_checks.row_sums"] < 1e-12
+
+
+def test_two_touching_spheres_on_the_wall_close_locally(tmp_path):
+    """Two spheres of the paper scene side by side on the wall, touching, in the channel (12
+    cells per diameter, t = 0.25 t_ref): the rows of each particle add up to its totals (the
+    forcing's supports split by owner), the balance closes at every plane and at t_end as Eq. 10
+    does; the solid's internal stress at the wall is the two spheres' wall contact forces (their
+    pair contact cancels). Measured: 3.3e-15, row sums 6.9e-16, at the wall 1.3e-16, at t_end
+    9.8e-4 (the instantaneous Eq. 10 of this developing flow)."""
+    from rollsphere.scene import load_scene
+    from pathlib import Path
+    repo = Path(__file__).resolve().parents[1]
+    scene = load_scene(repo / "config/scenes/paper.yaml",
+                       ["grid.cells_per_diameter=12", "time.t_end=0.25", "output.checkpoint_every=0"])
+    # touching along the x-z diagonal (a box of 2 D_p would let a pair along x or z touch
+    # across the period as well)
+    d = 0.25 / math.sqrt(2)
+    first, second = dict(scene["particles"][0]), dict(scene["particles"][0])
+    x, y, z = first["position"]
+    first["position"], second["position"] = [x - d, y, z - d], [x + d, y, z + d]
+    scene["particles"] = [first, second]
+    sim, run, t = run_tables(scene, tmp_path)
+    v = budgets.residual_summary(t)
+    print({k: f"{v[k]:.2e}" for k in v if "mixture" in k})
+    assert sim.particles.n == 2
+    assert sim.collisions.records()["q"].max() == 1  # the pair's record
+    assert v["mixture_local.gap"] < 1e-12
+    assert v["mixture_checks.row_sums"] < 1e-12
+    assert v["mixture_checks.stress_at_wall"] < 1e-12
+    assert v["mixture_local_instantaneous.gap"] == pytest.approx(v["eq10_instantaneous.residual"],
+                                                                 rel=1e-6)
