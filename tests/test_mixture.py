@@ -58,20 +58,26 @@ def test_marker_patches_share_each_force_once():
     owner = (np.arange(n) % 2).astype(np.int64)
     active = rng.random(n) > 0.1
     out = np.zeros((2, ny))
-    marker_rows(0, owner, xm, unit, fm, dv, active, -2.0, h, out)
+    marker_rows(0, owner, xm, unit, fm, dv, active, -2.0, h, 0.0, out)
     for p in (0, 1):
         sel = active & (owner == p)
         assert out[p].sum() == pytest.approx(-2.0 * (fm[sel, 0] * dv[sel]).sum(), rel=1e-12)
     one = np.zeros((1, ny))
     marker_rows(0, np.zeros(1, np.int64), np.array([[1.0, 0.51 * h + 10 * h, 1.0]]),
                 np.array([[0.0, 1.0, 0.0]]), np.ones((1, 3)), np.array([h ** 3]),
-                np.ones(1, np.bool_), 1.0, h, one)
+                np.ones(1, np.bool_), 1.0, h, 0.0, one)
     assert one[0, 10] == pytest.approx(h ** 3, rel=1e-14) and one.sum() == one[0, 10]
+    # the v cells [(j - 1/2) h, (j + 1/2) h) of the wall-normal balance: 10.51 h is in v cell 11
+    shifted = np.zeros((1, ny))
+    marker_rows(1, np.zeros(1, np.int64), np.array([[1.0, 0.51 * h + 10 * h, 1.0]]),
+                np.array([[0.0, 1.0, 0.0]]), np.ones((1, 3)), np.array([h ** 3]),
+                np.ones(1, np.bool_), 1.0, h, 0.5, shifted)
+    assert shifted[0, 11] == pytest.approx(h ** 3, rel=1e-14)
     # an equator marker spreads over y_l +- sqrt(dV / (pi h)): the share above y_l is one half
     half = np.zeros((1, ny))
     marker_rows(0, np.zeros(1, np.int64), np.array([[1.0, 10 * h, 1.0]]),
                 np.array([[1.0, 0.0, 0.0]]), np.ones((1, 3)), np.array([h ** 3]),
-                np.ones(1, np.bool_), 1.0, h, half)
+                np.ones(1, np.bool_), 1.0, h, 0.0, half)
     assert half[0, 10:].sum() == pytest.approx(0.5 * h ** 3, rel=1e-12)
 
 
@@ -97,6 +103,10 @@ def test_paper_scene_closes_locally(short):
     assert v["mixture_checks.stress_above"] == 0.0
     loc = t["mixture_local"]
     assert np.allclose(loc["total"], loc["external_mixture"], rtol=0, atol=1e-12)
+    # the wall-normal mixture at t_end: 9.7e-3 with the forces extrapolated to t_end, 6.7e-4 with
+    # the forcing of the last sub-step, which the pressure at t_end balances (of a load of 2.6)
+    assert v["mixture_wall_normal.gap_last_substep"] < 2e-3
+    assert v["mixture_wall_normal.gap_last_substep"] < 0.2 * v["mixture_wall_normal.gap"]
 
 
 def test_paper_gap_parts_add_up_and_name_its_source(short):
@@ -130,8 +140,8 @@ def test_paper_gap_parts_add_up_and_name_its_source(short):
 def test_mutation_a_wrong_slice_turns_the_row_check_red(monkeypatch, tmp_path):
     """The slices of a cylinder in place of the sphere's keep the balance closed (each row term
     cancels) but not the rows' sums against the particles' momentum change."""
-    def cylinder_rows(y_p, radius, dy, ny):
-        vol, mom = _sphere_rows(y_p, radius, dy, ny)
+    def cylinder_rows(y_p, radius, dy, ny, shift=0.0):
+        vol, mom = _sphere_rows(y_p, radius, dy, ny, shift)
         flat = np.where(vol > 0, 1.0, 0.0)
         return flat * vol.sum(axis=1)[:, None] / flat.sum(axis=1)[:, None] * 1.01, mom
 
@@ -181,8 +191,10 @@ def test_resting_pile_carries_the_weight_of_the_grains_above(tmp_path):
     g = run["grid"]
     pos = np.asarray(run["particle_position"]).reshape(-1, 3)
     R, drho = 0.5, 1.5
-    # (the caps of the bottom spheres that overlap the wall count at the wall, as in the rows)
-    planes = np.concatenate([[-10.0], g.y_face[1:]])
+    # the planes between the ledger's v cells; the caps of the bottom spheres that overlap the
+    # wall count at the wall, as in the rows
+    planes = mixture.wall_normal_planes(g)
+    planes[0] = -10.0
     exact_above = np.array([sum(exact.sphere_slab_volume(y, 10.0, yp, R) for yp in pos[:, 1])
                             for y in planes]) * drho * 1.0 / (g.lx * g.lz)
     w0 = exact_above[0]
@@ -192,6 +204,10 @@ def test_resting_pile_carries_the_weight_of_the_grains_above(tmp_path):
         err = np.abs(load["load"].to_numpy() - exact_above).max() / w0
         print(kind, f"{err:.2e}")
         assert err < tol
+    # the wall-normal mixture balance with the fluid's pressure: 2.5e-6 of the wall's load (2.8e-8
+    # with the last sub-step's forcing)
+    v = budgets.residual_summary(tables)
+    assert v["mixture_wall_normal.gap"] < 7.5e-6
     # the wall carries the whole pile: the bottom wall's contact forces are its buoyant weight
     wall = run["ledger"]["step_wall_bottom"][-1][:, 1].sum() / run["ledger"]["step_duration"][-1]
     assert wall / (g.lx * g.lz) == pytest.approx(w0, rel=6e-4)
@@ -204,10 +220,10 @@ def test_mutation_weight_at_the_centre_turns_the_pile_red(monkeypatch, tmp_path)
     slices: the rows still add up to the totals, but the load at the planes through the grains is
     off the weight above them by 0.24 of its wall value (0.087 with the true slices at t = 1, when
     the pile still moves)."""
-    def centre_rows(y_p, radius, dy, ny):
-        vol, mom = _sphere_rows(y_p, radius, dy, ny)
+    def centre_rows(y_p, radius, dy, ny, shift=0.0):
+        vol, mom = _sphere_rows(y_p, radius, dy, ny, shift)
         at_centre = np.zeros_like(vol)
-        rows = np.minimum((np.asarray(y_p) // dy).astype(int), ny - 1)
+        rows = np.minimum((np.asarray(y_p) // dy + shift).astype(int), ny - 1)
         at_centre[np.arange(len(rows)), rows] = vol.sum(axis=1)
         return at_centre, mom
 
@@ -216,7 +232,8 @@ def test_mutation_weight_at_the_centre_turns_the_pile_red(monkeypatch, tmp_path)
     _, run, t = run_tables(resting_pile_scene(t_end=1.0), tmp_path)
     g = run["grid"]
     pos = np.asarray(run["particle_position"]).reshape(-1, 3)
-    planes = np.concatenate([[-10.0], g.y_face[1:]])
+    planes = mixture.wall_normal_planes(g)
+    planes[0] = -10.0
     exact_above = np.array([sum(exact.sphere_slab_volume(y, 10.0, yp, 0.5) for yp in pos[:, 1])
                             for y in planes]) * 1.5 / (g.lx * g.lz)
     err = np.abs(mixture.particle_load(run)["load"].to_numpy() - exact_above).max() / exact_above[0]

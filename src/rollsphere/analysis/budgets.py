@@ -429,7 +429,7 @@ def residual_summary(tables: dict) -> dict:
         if name == "mixture_width_sweep":  # the plane cut (width 0) and each width
             out.update({f"{name}.gap_w{w:g}": float(v) for w, v in zip(df["width"], df["gap_max"])})
             continue
-        for col in ("residual", "residual_steady", "gap", "gap_unsteady"):
+        for col in ("residual", "residual_steady", "gap", "gap_unsteady", "gap_last_substep"):
             if col in df:
                 out[f"{name}.{col}"] = float(np.abs(df[col]).max())
     e16 = tables.get("eq16")

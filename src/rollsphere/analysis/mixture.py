@@ -148,8 +148,14 @@ def local_mixture(run, eq10: pd.DataFrame, kind="step", width=None, window=None,
     return df
 
 
+def wall_normal_planes(g) -> np.ndarray:
+    """The planes of the wall-normal balance, between the v cells of the ledger's y rows: the
+    bottom wall, the cell centres (j + 1/2) h for j = 0 .. ny - 2, and the top wall."""
+    return np.concatenate([[0.0], (np.arange(1, g.ny) - 0.5) * g.dy, [g.ly]])
+
+
 def particle_load(run, kind="step", window=None, ibm_at="support") -> pd.DataFrame:
-    """The wall-normal (y) balance of the particle phase at the y-faces (sigma_ref): ``load`` =
+    """The wall-normal (y) balance of the particle phase at ``wall_normal_planes`` (sigma_ref): ``load`` =
     sum_n T_n,y / A, the force the parts of the particles below y exert on the parts above (the
     particle-phase normal stress, positive in compression), from each particle's slices (``solid``
     the slices' momentum change, ``hydro`` the IBM and inner-fluid forces above y, ``weight_above``
@@ -165,7 +171,8 @@ def particle_load(run, kind="step", window=None, ibm_at="support") -> pd.DataFra
     radius = np.asarray(run["particles"]["attrs"]["diameter"]) / 2
     scale = g.lx * g.lz * sc["reference"]["sigma_ref"]
     place = _placement(g, None, radius)
-    df = pd.DataFrame({"y": g.y_face, "y_over_ly": g.y_face / g.ly})
+    y = wall_normal_planes(g)
+    df = pd.DataFrame({"y": y, "y_over_ly": y / g.ly})
     df["weight_above"] = -place(rows["gravity"]) / scale
     df["hydro"] = (place(rows[IBM_AT[ibm_at]]) + place(rows["inner"])) / scale
     df["solid"] = place(rows["solid"]) / scale
@@ -174,6 +181,62 @@ def particle_load(run, kind="step", window=None, ibm_at="support") -> pd.DataFra
     df["load"] = (df["solid"] - df["hydro"] + df["weight_above"] - df["collision_top_wall"]
                   - df["constraint"])
     df["residual"] = df["load"] - df["weight_above"]
+    return df
+
+
+def wall_normal_mixture(run) -> pd.DataFrame:
+    """The wall-normal (y) mixture balance at t_end at ``wall_normal_planes`` (sigma_ref): what
+    the content below each plane exerts on the content above, the fluid's share Pi_gamma =
+    <gamma (p + rho v v - 2 mu dv/dy)> at the cell centres (the solver's v v: the square of the
+    mean of the two faces) and the particles' share ``particle_stress`` = their load
+    (``particle_load``) plus the inner fluid's Pi_phi, against what holds it from outside and
+    moves it: Pi_top (the top row's <p + rho v v>), the buoyant weight and the top-wall contacts
+    above (pushing down), plus the momentum change of the particles and of the fluid outside them
+    above (<v> = 0 at every plane, so the fluid's total does not change: the fluid outside
+    changes by minus the inner fluid's change). Its gap is the plane-mean y-momentum equation of
+    the fluid at t_end (the pressure balances the last sub-step's convective terms and IBM force;
+    fields at t_end, forces extrapolated); ``gap_last_substep`` takes the IBM force of the last
+    sub-step instead."""
+    from ..discrete.geometry import volume_fraction
+
+    g, sc = run["grid"], run["scene"]
+    f = run["fields"]
+    rho, mu = sc["fluid"]["density"], sc["fluid"]["viscosity"]
+    s_ref, area = sc["reference"]["sigma_ref"], g.lx * g.lz
+    v = f["v"]
+    vc = 0.5 * (v[:, :-1, :] + v[:, 1:, :])
+    flux = f["p"] + rho * vc * vc - 2.0 * mu * (v[:, 1:, :] - v[:, :-1, :]) / g.dy
+    alpha = np.zeros(flux.shape)
+    for pos, dia in zip(np.asarray(run["particle_position"]).reshape(-1, 3),
+                        np.asarray(run["particles"]["attrs"]["diameter"])):
+        (i0, j0, k0), a = volume_fraction(pos, dia / 2, g.dx, np.array([0.5, 0.5, 0.5]))
+        ii, jj, kk = (np.arange(n) + o for n, o in zip(a.shape, (i0, j0, k0)))
+        keep = (jj >= 0) & (jj < g.ny)
+        alpha[np.ix_(ii % g.nx, jj[keep], kk % g.nz)] += a[:, keep, :]
+    mean = lambda q: q.mean(axis=(0, 2))  # noqa: E731
+    pi_phi = mean(alpha * flux) / s_ref
+    pi_gamma = mean((1.0 - alpha) * flux) / s_ref
+    load = particle_load(run, "instantaneous")
+    rows, _, _, _ = _rows_instantaneous(run, 1)
+    inner = _above(rows["inner"].sum(axis=0), 1.0) / (area * s_ref)
+    df = load[["y", "y_over_ly"]].copy()
+    # the planes between the v cells are the cell centres j = J - 1 (J = 1 .. ny - 1); at the walls
+    # the particles' part only (the fluid's is the wall's pressure, not on the grid)
+    cut = np.full(g.ny + 1, np.nan)
+    df["fluid"], df["particle_stress_inner_fluid"] = cut.copy(), cut.copy()
+    df.loc[1:g.ny - 1, "fluid"] = pi_gamma[:-1]
+    df.loc[1:g.ny - 1, "particle_stress_inner_fluid"] = pi_phi[:-1]
+    df["particle_load"] = load["load"]
+    df["particle_stress"] = df["particle_load"] + df["particle_stress_inner_fluid"]
+    df["external"] = mean(flux)[-1] / s_ref + load["weight_above"] - load["collision_top_wall"]
+    df["unsteady"] = load["solid"] - inner
+    df["gap"] = df["fluid"] + df["particle_stress"] - df["external"] - df["unsteady"]
+    # the pressure at t_end balances the forcing of the step's last sub-step, an RK stage value
+    # (a few per cent off the value at t_end): the gap with that force in the particles' load
+    times, _, lev = levels_at_end(run)
+    stage = _above(lev["last_substep_ibm_y"][0].sum(axis=0), 1.0) / (area * s_ref)
+    at_end = _above(rows["ibm"].sum(axis=0), 1.0) / (area * s_ref)
+    df["gap_last_substep"] = df["gap"] - (stage - at_end)
     return df
 
 
@@ -265,8 +328,8 @@ def row_checks(run, local: pd.DataFrame, window=None) -> pd.DataFrame:
 def tables(run, budget_tables: dict, window=None) -> dict:
     """The tables of ``budgets.compute`` for the locally closed balance, from its Eq. 10 and 16
     tables: plane cut step-integrated and at t_end, the IBM force on the sharp surface, the paper
-    gap's parts and the width sweep (step-integrated), and the particles' wall-normal load
-    (``particle_load``)."""
+    gap's parts and the width sweep (step-integrated), the particles' wall-normal load
+    (``particle_load``) and the wall-normal mixture balance at t_end."""
     e10, e10_inst = budget_tables["eq10_step"], budget_tables["eq10_instantaneous"]
     local = local_mixture(run, e10, "step", None, window)
     return {"mixture_local": local, "mixture_checks": row_checks(run, local, window),
@@ -274,4 +337,5 @@ def tables(run, budget_tables: dict, window=None) -> dict:
             "mixture_local_surface": local_mixture(run, e10, "step", None, window, "surface"),
             "paper_gap_parts": paper_gap_parts(run, e10, budget_tables["eq16"], "step", window),
             "mixture_width_sweep": width_sweep(run, e10, SWEEP_WIDTHS, "step", window),
-            "particle_load_y": particle_load(run, "step", window)}
+            "particle_load_y": particle_load(run, "step", window),
+            "mixture_wall_normal": wall_normal_mixture(run)}

@@ -361,8 +361,9 @@ def _disc_cdf(t):
 
 
 @nb.njit(cache=True)
-def marker_rows(comp, owner, xm, unit, fm, dv, active, scale, h, out):
-    """out[p, j] += scale F_l,comp dV_l x (share of marker l's surface patch in cell row j) over
+def marker_rows(comp, owner, xm, unit, fm, dv, active, scale, h, shift, out):
+    """out[p, j] += scale F_l,comp dV_l x (share of marker l's surface patch in row j, the rows
+    [(j - shift) h, (j + 1 - shift) h): the cell rows for shift 0, the v cells for 1/2) over
     the active markers l of particle p: the marker forces where they act on the surface, for the
     plane-cut particle-phase stress (``analysis/mixture.py``). Marker l stands for the patch of
     area dV_l / h around it, a disc of radius rho = sqrt(dV_l / (pi h)) tangent to the sphere, whose
@@ -374,7 +375,7 @@ def marker_rows(comp, owner, xm, unit, fm, dv, active, scale, h, out):
             continue
         f = scale * fm[m, comp] * dv[m]
         half = math.sqrt(dv[m] / (math.pi * h)) * math.sqrt(max(1.0 - unit[m, 1] ** 2, 0.0))
-        y = xm[m, 1]
+        y = xm[m, 1] + shift * h
         if half < 1e-12 * h:
             j = min(max(int(math.floor(y / h)), 0), ny - 1)
             out[owner[m], j] += f

@@ -57,6 +57,10 @@ PROFILE_TERMS = ("viscous", "convective", "viscous_phi", "convective_phi")
 PARTICLE_TERMS = ("ibm", "inner", "gravity", "collision")
 ROW_TERMS = ("ibm", "ibm_surface", "inner", "gravity", "solid")
 ROW_COMPONENTS = 2  # x and y (the wall-normal balance of the particles)
+# the rows of each component: x by cell rows [j h, (j + 1) h) (the planes of Eq. 10, the y-faces),
+# y by v cells [(j - 1/2) h, (j + 1/2) h) (the planes of the wall-normal balance, the cell centres
+# where p lives; the v supports of face j and the v points of the inner integral fall in v cell j)
+ROW_SHIFT = (0.0, 0.5)
 WALL_TERMS = ("wall_bottom", "wall_top")
 # step ends kept for the balances at one time level: three states give the second-order
 # backward difference of d/dt, two step averages the second-order extrapolation of a force
@@ -79,16 +83,20 @@ def _zero_record(ny, n_p):
             rec[f"rows_{name}"] = np.zeros((ROW_COMPONENTS, n_p, ny))
         for name in WALL_TERMS:
             rec[name] = np.zeros((n_p, 3))
+        # the y force of the forcing's supports in the step's last sub-step (a force, not an
+        # impulse): what the pressure at the step's end balances (``mixture.wall_normal_mixture``)
+        rec["last_substep_ibm_y"] = np.zeros((n_p, ny))
     return rec
 
 
-def sphere_rows(y_p, radius, dy, ny):
-    """(V, M) of the slices of spheres at heights y_p (n,) with radii (n,) by the cell rows j
-    (j dy <= y < (j + 1) dy): V[n, j] the volume, M[n, j] its first moment int (y - y_p) dV. The
+def sphere_rows(y_p, radius, dy, ny, shift=0.0):
+    """(V, M) of the slices of spheres at heights y_p (n,) with radii (n,) by the rows j
+    ((j - shift) dy <= y < (j + 1 - shift) dy: the cell rows for shift 0, the v cells for 1/2):
+    V[n, j] the volume, M[n, j] its first moment int (y - y_p) dV. The
     part of a sphere above s = y - y_p has volume pi (R^2 (R - s) - (R^3 - s^3) / 3) and moment
     pi (R^2 - s^2)^2 / 4 (s clipped to [-R, R]). The part of a sphere that overlaps a wall (a
     Hertzian contact) is counted in the wall's row, so that the rows hold the whole sphere."""
-    y = np.arange(ny + 1) * dy
+    y = (np.arange(ny + 1) - shift) * dy
     y[0], y[-1] = -np.inf, np.inf
     r = np.asarray(radius, dtype=float)[:, None]
     s = np.clip(y[None, :] - np.asarray(y_p, dtype=float)[:, None], -r, r)
@@ -133,6 +141,7 @@ class MomentumLedger:
             lev.update({f"rows_{name}": np.full((ROW_COMPONENTS, n_p, ny), np.nan)
                         for name in ROW_TERMS})
             lev.update({name: np.full((n_p, 3), np.nan) for name in WALL_TERMS})
+            lev["last_substep_ibm_y"] = np.full((n_p, ny), np.nan)
         if rec is not None:
             duration = rec["duration"][0]
             lev["ibm"][...] = rec["ibm"] / duration
@@ -140,6 +149,8 @@ class MomentumLedger:
                 lev[f"force_{name}"][...] = rec[f"impulse_{name}"] / duration
             for name in (tuple(f"rows_{n}" for n in ROW_TERMS) + WALL_TERMS) if n_p else ():
                 lev[name][...] = rec[name] / duration
+            if n_p:
+                lev["last_substep_ibm_y"][...] = rec["last_substep_ibm_y"]
         self.levels.append(lev)
 
     def start_inner_rows(self, ibm, fluid_state, x):
@@ -262,8 +273,10 @@ class MomentumLedger:
             # the force on the particles, -rho_f F_l dV_l, by rows: where the forcing applies it
             # (the kernel supports) and at the markers' surface patches
             rec["rows_ibm"][comp] -= ibm.rho_f * c * prof
+            if comp == 1 and k == 2:
+                rec["last_substep_ibm_y"] -= ibm.rho_f * prof
             marker_rows(comp, ibm.owner, ibm.xm, ibm.unit, ibm.fm, ibm.dv, ibm.active,
-                        -ibm.rho_f * c, g.dy, rec["rows_ibm_surface"][comp])
+                        -ibm.rho_f * c, g.dy, ROW_SHIFT[comp], rec["rows_ibm_surface"][comp])
 
     def particle_forces(self, particles, span, inner_fluid="integrated"):
         """After the particle update of a sub-step of length ``span``: the impulses, and by rows
@@ -273,13 +286,14 @@ class MomentumLedger:
             rec[f"impulse_{name}"] += span * particles.forces[f"force_{name}"]
         for name in WALL_TERMS:
             rec[name] += span * particles.forces[f"force_collision_{name}"]
-        vol, mom = sphere_rows(p.x[:, 1], p.radius, g.dy, g.ny)
+        (vol, mom), (vol_y, mom_y) = (sphere_rows(p.x[:, 1], p.radius, g.dy, g.ny, shift)
+                                      for shift in ROW_SHIFT)
         du, dw, w = p.u - self._u_old, p.omega - self._omega_old, p.omega
         # the momentum change of a rigid slice: V du + dw x m with m = (0, M, 0), plus the
         # centripetal w x (w x m) over the span (Eqs. 2-3 on the slice): x: V du_x - dw_z M +
-        # w_x w_y M; y: V du_y - (w_x^2 + w_z^2) M
+        # w_x w_y M; y (v cells): V du_y - (w_x^2 + w_z^2) M
         rigid = np.stack([vol * du[:, :1] - mom * dw[:, 2:] + span * mom * (w[:, :1] * w[:, 1:2]),
-                          vol * du[:, 1:2] - span * mom * (w[:, :1] ** 2 + w[:, 2:] ** 2)])
+                          vol_y * du[:, 1:2] - span * mom_y * (w[:, :1] ** 2 + w[:, 2:] ** 2)])
         rec["rows_solid"] += p.density[None, :, None] * rigid
         if inner_fluid == "integrated":
             change = self.inner_rows - self._inner_rows_old
@@ -288,7 +302,7 @@ class MomentumLedger:
         else:
             rec["rows_inner"] += self.fluid.rho * rigid
         weight = p.forces["force_gravity"][:, :ROW_COMPONENTS] / p.volume[:, None]
-        rec["rows_gravity"] += span * weight.T[:, :, None] * vol[None]
+        rec["rows_gravity"] += span * weight.T[:, :, None] * np.stack([vol, vol_y])
         self._u_old[...] = p.u
         self._omega_old[...] = p.omega
 
