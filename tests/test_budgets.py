@@ -99,7 +99,8 @@ def test_paper_scene_budgets_close(tmp_path):
     assert sorted(back) == sorted(t)
     for name, df in t.items():
         for col in df.columns:
-            assert np.array_equal(back[name][col].to_numpy(), df[col].to_numpy(), equal_nan=True), (name, col)
+            assert np.array_equal(back[name][col].to_numpy(), df[col].to_numpy(),
+                                  equal_nan=True), (name, col)
 
 
 def test_budgets_reject_run_without_ledger(tmp_path):
