@@ -79,6 +79,14 @@ CLOSURES = [
     ("mixture_local_instantaneous.gap", CHECK,
      "the same at t_end (fields at t_end, row forces extrapolated, d/dt backward): a row term at the "
      "wrong time or sign"),
+    ("mixture_checks.row_sums", CHECK,
+     "each particle's rows (kernel weights by owner, surface patches, inner integral by rows, the "
+     "sphere's slices) against its totals: a slice or a row term that loses or invents momentum"),
+    ("mixture_checks.stress_at_wall", CHECK,
+     "the solid's internal stress at the wall against the bottom wall's contact force"),
+    ("mixture_wall_normal.gap_last_substep", CHECK,
+     "the wall-normal mixture at t_end (pressure, v v, the particles' load), with the forcing of the "
+     "last sub-step that the pressure balances (gap: with the forcing extrapolated to t_end)"),
     ("mixture_local_surface.gap", RESULT,
      "the same with the IBM force on the sharp surface (each marker's surface patch) instead of "
      "the forcing's kernel supports: how far from its marker the forcing acts, O(h)"),
@@ -133,6 +141,11 @@ if len(paper) and "mixture_local.gap" in paper and pd.notna(paper.iloc[0]["mixtu
         f"is {r['mixture_local_surface.gap']:.1e}; the kernel version of width w R<sub>p</sub> "
         f"leaves {r['mixture_width_sweep.gap_w1']:.1e} at w = 1 and "
         f"{r['mixture_width_sweep.gap_w0.25']:.1e} at w = 0.25.")
+    if "mixture_wall_normal.gap" in paper and pd.notna(r.get("mixture_wall_normal.gap")):
+        note += (f" The wall-normal mixture balance at t<sub>end</sub> (the fluid's pressure and the "
+                 f"particles' load) leaves {r['mixture_wall_normal.gap']:.1e}, and "
+                 f"{r['mixture_wall_normal.gap_last_substep']:.1e} with the forcing of the last "
+                 f"sub-step, which the pressure at t<sub>end</sub> balances.")
 legend_note = ("Bookkeeping identities hold to round-off whatever phi is and however a term is split "
                "between the phases; they stay in the report as the proof that the ledger records what "
                "the stepper applied. Physical checks compare a term with a quantity computed another "
