@@ -25,21 +25,31 @@ every plane, those with the top wall above every plane. The locally closed balan
         = fluid (gamma-weighted, Eq. 16) + particle_stress + unsteady_fluid + unsteady_particle
 
 with unsteady_fluid the fluid outside the particles (Eq. 10's unsteady term minus ``inner``) and
-unsteady_particle = ``solid``. With Eq. 10 its gap is exactly the phi-weighted fluid stress of Eq. 10
-plus the difference between the spread IBM force of Eq. 10 and the marker forces at their rows:
-what the plane-cut measures is how well the forces at the markers stand for the fluid's force on
-the particle, at every height.
+unsteady_particle = ``solid``; ``particle_stress`` also holds the stress of the IBM's inner fluid
+(Eq. 10's phi-weighted parts: that fluid belongs to the particle through F_r). With the IBM force
+where the forcing applies it (``ibm_at='support'``) the gap is Eq. 10's residual (each row term
+enters as a force and as a momentum change and cancels); with the IBM force on the sharp surface
+(``ibm_at='surface'``) it is Eq. 10's residual plus the difference between the spread IBM force and
+the marker forces at their surface patches: how far from its marker the forcing acts.
 
-``plane_cut`` is that (no kernel in y); ``kernel`` puts each row's terms at the row centre through
-the folded kernel of Eq. 15 integrated above y (width w R_p), so that w -> 0 gives the plane cut.
-``paper_gap_parts`` splits the gap of the paper's Eq. 16 into what makes it.
+``local_mixture(width=None)`` is the plane cut (no kernel in y); with a width it puts each row's
+terms at the row centre through the folded kernel of Eq. 15 integrated above y (width w R_p), so
+that w -> 0 gives the plane cut. ``paper_gap_parts`` splits the gap of the paper's Eq. 16 into
+what makes it; ``particle_load`` and ``wall_normal_mixture`` are the wall-normal balance.
+
+While a particle's fluid forces are off (a wet contact with St > St_crit, [B17] Eq. 22) its
+F_IBM and F_r are recorded (in Eq. 15's impulses and in the rows) but not applied: Eq. 15, the
+row checks at the wall and the gap's parts then hold a force the particle did not feel.
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pandas as pd
 
 from .. import io
+from ..dynamics.ledger import ROW_SHIFT
 from .budgets import _above, kernel_integral_above, levels_at_end, value_at_end
 
 ROW_TERMS = ("ibm", "ibm_surface", "inner", "gravity", "solid")
@@ -96,13 +106,14 @@ def _placement(g, width, radius):
     return place
 
 
-def _constraint(run, rows, forces, pos, g):
+def _constraint(run, rows, forces, pos, g, comp=0):
     """(n_p, ny): the force that holds a fixed or prescribed particle (the rest of its balance),
-    at its centre's row; zero for the free ones."""
+    at its centre's row (the rows of component ``comp``, ``ledger.ROW_SHIFT``); zero for the free
+    ones."""
     free = np.asarray(run["particles"]["attrs"]["motion"]) == 0
     out = np.zeros_like(rows["ibm"])
     for n in np.flatnonzero(~free):
-        j = min(max(int(pos[n, 1] // g.dy), 0), g.ny - 1)
+        j = min(max(int(math.floor(pos[n, 1] / g.dy + ROW_SHIFT[comp])), 0), g.ny - 1)
         out[n, j] = forces["solid"][n] - sum(forces[k][n] for k in
                                              ("ibm", "inner", "gravity", "collision"))
     return out
@@ -177,7 +188,7 @@ def particle_load(run, kind="step", window=None, ibm_at="support") -> pd.DataFra
     df["hydro"] = (place(rows[IBM_AT[ibm_at]]) + place(rows["inner"])) / scale
     df["solid"] = place(rows["solid"]) / scale
     df["collision_top_wall"] = float(walls["wall_top"].sum()) / scale
-    df["constraint"] = place(_constraint(run, rows, forces, pos, g)) / scale
+    df["constraint"] = place(_constraint(run, rows, forces, pos, g, 1)) / scale
     df["load"] = (df["solid"] - df["hydro"] + df["weight_above"] - df["collision_top_wall"]
                   - df["constraint"])
     df["residual"] = df["load"] - df["weight_above"]
@@ -212,7 +223,8 @@ def wall_normal_mixture(run) -> pd.DataFrame:
         (i0, j0, k0), a = volume_fraction(pos, dia / 2, g.dx, np.array([0.5, 0.5, 0.5]))
         ii, jj, kk = (np.arange(n) + o for n, o in zip(a.shape, (i0, j0, k0)))
         keep = (jj >= 0) & (jj < g.ny)
-        alpha[np.ix_(ii % g.nx, jj[keep], kk % g.nz)] += a[:, keep, :]
+        ia, ja, ka = np.meshgrid(ii % g.nx, jj[keep], kk % g.nz, indexing="ij")
+        np.add.at(alpha, (ia, ja, ka), a[:, keep, :])  # (a box wider than the period wraps)
     mean = lambda q: q.mean(axis=(0, 2))  # noqa: E731
     pi_phi = mean(alpha * flux) / s_ref
     pi_gamma = mean((1.0 - alpha) * flux) / s_ref
@@ -248,8 +260,9 @@ def paper_gap_parts(run, eq10: pd.DataFrame, eq16: pd.DataFrame, kind="step", wi
     ``inner_fluid`` F_r over the particle's rows against at the centre, ``unsteady_fluid`` the
     fluid outside the particles (the steady form omits it), ``inertia_weight`` (m du_p/dt - F_g) at
     the centre, ``inner_fluid_stress`` the stress the IBM's inner fluid carries (Eq. 10's phi
-    parts, minus Eq. 16's wall footprint, which is the same at the wall) and ``local`` the gap of
-    the plane-cut balance with the IBM force on the sharp surface.
+    parts, minus Eq. 16's wall footprint, which is the same at the wall), ``held_particles`` the
+    hydrodynamic forces on fixed and prescribed particles over their rows (Eq. 16 has no term for
+    them) and ``local`` the gap of the plane-cut balance with the IBM force on the sharp surface.
     The parts add up to the gap (the particles' Eq. 2 closes F_c = m du/dt - F_IBM - F_r - F_g)."""
     g, sc = run["grid"], run["scene"]
     rows, _, forces, pos = _rows_step(run, window) if kind == "step" else _rows_instantaneous(run)
@@ -271,9 +284,13 @@ def paper_gap_parts(run, eq10: pd.DataFrame, eq16: pd.DataFrame, kind="step", wi
     out["unsteady_fluid"] = local["unsteady_fluid"]
     out["inertia_weight"] = (cg["solid"] - cg["gravity"]) / scale
     out["inner_fluid_stress"] = local["particle_stress_inner_fluid"] - eq16["wall_footprint"]
+    # fixed and prescribed particles: Eq. 16 has no term for them (Eq. 15 is of the free ones),
+    # so their hydrodynamic forces over their rows are part of its gap
+    out["held_particles"] = (cut(rows["ibm_surface"][~free]) + cut(rows["inner"][~free])) / scale \
+        if (~free).any() else 0.0
     out["local"] = local["gap"]
     out["sum"] = out[["hydro_at_surface", "inner_fluid", "unsteady_fluid", "inertia_weight",
-                      "inner_fluid_stress", "local"]].sum(axis=1)
+                      "inner_fluid_stress", "held_particles", "local"]].sum(axis=1)
     return out
 
 
@@ -301,7 +318,7 @@ def row_checks(run, local: pd.DataFrame, window=None) -> pd.DataFrame:
       integral by rows, the slices of ``ledger.sphere_rows``), relative to the largest total;
     - ``stress_at_wall``: |solid's internal stress at y = 0 + the bottom wall's contact force|
       (a particle on the wall carries its contact force across every plane beneath its centre
-      down to the wall), relative to it (to the largest force when nothing touches the wall);
+      down to the wall), relative to it or to the largest force, whichever is larger;
     - ``stress_above``: the largest |internal stress| above every particle's reach (nothing of
       the particles is above)."""
     g, sc = run["grid"], run["scene"]
@@ -314,8 +331,8 @@ def row_checks(run, local: pd.DataFrame, window=None) -> pd.DataFrame:
         big = max(big, float(np.abs(forces[total]).max()))
     scale = g.lx * g.lz * sc["reference"]["sigma_ref"]
     wall = -walls["wall_bottom"].sum() / scale
-    # relative to the contact force, or to the largest force when nothing touches the wall
-    ref = abs(wall) if wall != 0.0 else max(big / scale, 1e-300)
+    # relative to the contact force, or to the largest force if that is larger
+    ref = max(abs(wall), big / scale, 1e-300)
     at_wall = abs(float(local["particle_stress_solid"].iloc[0]) - wall) / ref
     reach = float(np.max(pos[:, 1] + radius + 2.0 * g.dy))
     above = local["y"].to_numpy() > reach

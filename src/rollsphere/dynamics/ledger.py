@@ -173,8 +173,7 @@ class MomentumLedger:
         self._uv_old[...] = d["uv_old"]
         self._uv_phi_old[...] = d["uv_phi_old"]
         self.steps = int(d["steps"][0])
-        if "inner_rows_old" in d:  # (older checkpoints: the rows start from the restart's state)
-            self._inner_rows_old[...] = d["inner_rows_old"]
+        self._inner_rows_old[...] = d["inner_rows_old"]
         for k in self.totals:
             self.totals[k][...] = d[f"totals/{k}"]
         names = sorted({key.split("/")[1] for key in d if key.startswith("records/")})
@@ -213,7 +212,7 @@ class MomentumLedger:
             if k in ("u_start", "momentum_start"):
                 if self.steps == 0:
                     self.totals[k][...] = v
-            elif k in ("u_end", "momentum_end", "position_end", "time_end"):
+            elif k in ("u_end", "momentum_end", "position_end", "time_end", "last_substep_ibm_y"):
                 self.totals[k][...] = v
             else:
                 self.totals[k] += v
@@ -280,7 +279,7 @@ class MomentumLedger:
 
     def particle_forces(self, particles, span, inner_fluid="integrated"):
         """After the particle update of a sub-step of length ``span``: the impulses, and by rows
-        the inner-fluid term, the buoyant weight and the solid's momentum change (x)."""
+        the inner-fluid term, the buoyant weight and the solid's momentum change (x and y)."""
         rec, p, g = self.current, particles, self.grid
         for name in PARTICLE_TERMS:
             rec[f"impulse_{name}"] += span * particles.forces[f"force_{name}"]

@@ -76,8 +76,8 @@ class Particles:
     def load_state_dict(self, d: dict):
         for key in ("x", "u", "omega", "inner_lin", "inner_ang"):
             getattr(self, key)[...] = d[key]
-        for k in self.forces:  # (the walls' parts are newer than some checkpoints: 0 there)
-            self.forces[k][...] = d.get(f"forces/{k}", 0.0)
+        for k in self.forces:
+            self.forces[k][...] = d[f"forces/{k}"]
 
     # ------------------------------------------------------------------ the update
     def update(self, span, f_ibm, t_ibm, inner_lin, inner_ang, inner_fluid, collide=None):

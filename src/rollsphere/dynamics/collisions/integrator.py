@@ -90,11 +90,11 @@ def _integrate(t, dt, span, n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, movi
     acc_w = np.zeros((n, 3))
     for i in range(n_sub):
         ti = t + i * delta
-        rec_f, rec_i, F0, T0, n0, s0, l0, w0 = _forces(ti, dt, x, u, omega, radius, mass, free, u_crit,
+        rec_f, rec_i, F0, T0, n0, s0, l0, fw0 = _forces(ti, dt, x, u, omega, radius, mass, free, u_crit,
                                                    k_grav, rho, lx, ly, lz, wall_vel, prm, rec_f,
                                                    rec_i, reach, pair_search)
         x1, u1, w1 = _heun_predict(delta, x, u, omega, F_ext, T_ext, F0, T0, inv_m, inv_i, moving)
-        rec_f, rec_i, F1, T1, n1, s1, l1, w1 = _forces(ti + delta, dt, x1, u1, w1, radius, mass, free,
+        rec_f, rec_i, F1, T1, n1, s1, l1, fw1 = _forces(ti + delta, dt, x1, u1, w1, radius, mass, free,
                                                    u_crit, k_grav, rho, lx, ly, lz, wall_vel, prm,
                                                    rec_f, rec_i, reach, pair_search)
         x, u, omega = _heun_correct(delta, x, u, omega, F_ext, T_ext, F0, T0, F1, T1, inv_m, inv_i,
@@ -105,8 +105,8 @@ def _integrate(t, dt, span, n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, movi
                 acc_n[a, d] += half * (n0[a, d] + n1[a, d])
                 acc_s[a, d] += half * (s0[a, d] + s1[a, d])
                 acc_l[a, d] += half * (l0[a, d] + l1[a, d])
-                acc_b[a, d] += half * (w0[a, d] + w1[a, d])
-                acc_w[a, d] += half * (w0[a, d + 3] + w1[a, d + 3])
+                acc_b[a, d] += half * (fw0[a, d] + fw1[a, d])
+                acc_w[a, d] += half * (fw0[a, d + 3] + fw1[a, d + 3])
         rec_f, rec_i = _advance(delta, x, u, omega, radius, lx, ly, lz, wall_vel, prm, rec_f, rec_i,
                                 reach)
     return x, u, omega, acc_f, acc_t, acc_n, acc_s, acc_l, acc_b, acc_w, rec_f, rec_i
