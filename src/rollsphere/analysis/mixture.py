@@ -91,17 +91,16 @@ def _placement(g, width, radius):
     """(n_p, ny) -> (ny + 1,) profile: the sum over the rows above each face (plane cut,
     ``width`` None) or the rows' values at their centres through the folded kernel integrated
     above y (width w R_p, ``budgets.kernel_integral_above``)."""
-    y = g.y_face
     centres = (np.arange(g.ny) + 0.5) * g.dy
+    # one matrix (faces x rows) of the kernel integral per particle radius, made once
+    kernels = {} if width is None else {
+        rad: kernel_integral_above(g.y_face[:, None], centres[None, :], width * rad, g.ly)
+        for rad in np.unique(radius)}
 
     def place(rows):
         if width is None:
-            return sum(_above(r, 1.0) for r in rows)
-        out = np.zeros_like(y)
-        for r, rad in zip(rows, radius):
-            for j in np.flatnonzero(r):
-                out += r[j] * kernel_integral_above(y, centres[j], width * rad, g.ly)
-        return out
+            return _above(rows.sum(axis=0), 1.0)
+        return sum(k @ rows[radius == rad].sum(axis=0) for rad, k in kernels.items())
 
     return place
 
