@@ -13,12 +13,12 @@ sweeps: {space: null, time: null, density: null}   # the paper run and the bed s
 bed:
   enabled: true
   scene: config/scenes/bed.yaml
-  shields: [0.2, 0.4, 1.2]   # 0.7 did not settle within bed.settle.max_time in session 9 (one grain
-                             # still at 0.0074 sqrt(g' D) after 409 free-fall times)
+  vary: driving              # one Galileo number (the scene's g and mu), the driving scaled
+  shields: [0.15, 0.25, 0.4, 0.6]
   count: 300
   cells_per_diameter: 8
-  t_end: 10
-  window_start: 5
+  t_end: 12                  # in the scene's t_ref (1 solver time unit)
+  window_start: 6
   threads: 1
 
 report:

@@ -145,22 +145,52 @@ BED = config["bed"]
 BED_STEM = Path(BED["scene"]).stem
 
 
+@lru_cache(maxsize=None)
+def bed_reference():
+    """The bed scene as resolved with the study's overrides: its viscosity, re_ref, gravity, t_ref
+    and clear-channel Shields number (bed.vary = driving keeps mu and g, hence Ga, at these)."""
+    from rollsphere.scene import SceneError, load_scene
+
+    try:
+        sc = load_scene(BED["scene"], list(BED["overrides"]))
+    except SceneError as exc:
+        raise WorkflowError(f"invalid workflow config: key 'bed.scene': {exc}") from None
+    b, ref = sc["bed"], sc["reference"]
+    g = sc["gravity"]
+    shields = ref["sigma_ref"] / ((b["density"] - sc["fluid"]["density"]) * abs(g[1]) * b["diameter"])
+    return {"viscosity": sc["fluid"]["viscosity"], "re_ref": ref["re_ref"], "gravity": g,
+            "t_ref": ref["t_ref"], "shields": shields}
+
+
 def bed_run(theta):
-    """The bed scene at gravity.shields = theta, with the study's size, resolution and length."""
+    """The bed scene at the clear channel's Shields number theta, with the study's size,
+    resolution and length. bed.vary = driving: the driving (re_ref at the scene's viscosity)
+    scaled by theta over the scene's Shields number, gravity kept (one Galileo number, as
+    Aussillous et al. 2013), times in the scene's t_ref; bed.vary = gravity: gravity.shields =
+    theta at the scene's driving (Ga changes with theta)."""
     rid = f"{BED_STEM}/shields{fmt(theta)}"
+    if BED["vary"] == "driving":
+        ref = bed_reference()
+        g = ", ".join(repr(float(a)) for a in ref["gravity"])
+        vary = [f"fluid.viscosity={ref['viscosity']!r}",
+                f"driving.re_ref={ref['re_ref'] * theta / ref['shields']!r}",
+                f"gravity={{vector: [{g}]}}", "time.unit=solver",
+                f"time.t_end={BED['t_end'] * ref['t_ref']!r}",
+                f"budgets.average_from={BED['window_start'] * ref['t_ref']!r}"]
+    else:
+        vary = [f"gravity.shields={fmt(theta)}", f"time.t_end={fmt(BED['t_end'])}",
+                f"budgets.average_from={fmt(BED['window_start'])}"]
     RUNS.setdefault(rid, {
         "scene": BED["scene"],
-        "set": [f"gravity.shields={fmt(theta)}", f"bed.count={BED['count']}",
-                f"grid.cells_per_diameter={fmt(BED['cells_per_diameter'])}",
-                f"time.t_end={fmt(BED['t_end'])}",
-                f"budgets.average_from={fmt(BED['window_start'])}"] + list(BED["overrides"]),
+        "set": [f"bed.count={BED['count']}",
+                f"grid.cells_per_diameter={fmt(BED['cells_per_diameter'])}"] + vary
+               + list(BED["overrides"]),
         "shields": float(theta),
     })
     RUN_THREADS[rid] = int(BED["threads"])
     return rid
 
 
-BED_RUNS = [bed_run(theta) for theta in BED["shields"]] if BED["enabled"] else []
 # the warm-up's bed: 16 grains on a 4 D x 4 D floor at 6 cells per diameter
 BED_WARM_SETS = ["domain.size_in_diameters=[4,6,4]", "grid.cells_per_diameter=6", "bed.count=16",
                  "bed.diameter=0.16666666666666666", "bed.settle.loose_fraction=0.2"]
@@ -169,6 +199,7 @@ if BED["enabled"] and not os.path.isfile(BED["scene"]):
 if BED["enabled"] and not BED["window_start"] < BED["t_end"]:
     raise WorkflowError(f"invalid workflow config: key 'bed.window_start': {fmt(BED['window_start'])} "
                         f"is not before bed.t_end = {fmt(BED['t_end'])} (allowed: below it)")
+BED_RUNS = [bed_run(theta) for theta in BED["shields"]] if BED["enabled"] else []
 
 STUDY_RUNS = sorted({PAPER_RUN, *(r for runs in SWEEPS.values() for r in runs), *BED_RUNS})
 # the sweeps of each study, in config order

@@ -174,7 +174,7 @@ rule bed_study:
     params:
         runs=BED_RUNS,
         shields=[RUNS[r]["shields"] for r in BED_RUNS],
-        window_start=BED["window_start"],
+        window_time=BED["window_start"] * bed_reference()["t_ref"] if BED_RUNS else 0.0,
     log:
         f"{R}/logs/bed_study.log",
     benchmark:

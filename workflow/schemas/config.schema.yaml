@@ -217,8 +217,16 @@ properties:
         type: boolean
         default: false
       scene: {description: the bed scene, type: string, default: config/scenes/bed.yaml}
+      vary:
+        description: >
+          how the runs reach their Shields numbers: driving (the driving scaled at the bed scene's
+          viscosity and gravity, so every run has the scene's Galileo number, as in Aussillous et
+          al. 2013; t_end and window_start in the scene's t_ref) or gravity (gravity.shields at the
+          scene's driving; the Galileo number changes with the Shields number)
+        enum: [driving, gravity]
+        default: driving
       shields:
-        description: gravity.shields of the runs (the clear channel's Shields number; the bed's own is measured)
+        description: the clear channel's Shields numbers of the runs (the bed's own is measured)
         type: array
         items: {type: number, exclusiveMinimum: 0, maximum: 100}
         minItems: 1

@@ -19,7 +19,7 @@ for run_id, theta_set, h5 in zip(sm.params.runs, sm.params.shields, sm.input.h5)
     run_dir = h5.rsplit("/", 1)[0]
     tables = {t: pd.read_csv(f"{run_dir}/budget_{t}.csv")
               for t in ("eq16", "mixture_local", "mixture_local_surface")}
-    t0 = sm.params.window_start * run["scene"]["reference"]["t_ref"]
+    t0 = sm.params.window_time  # solver time: bed.window_start in the bed scene's t_ref
     row = {"run": run_id, "shields_clear_channel": theta_set, **bed.study_row(run, t0, tables)}
     rows.append(row)
     profiles.append((f"theta_set {theta_set:g}", tables["mixture_local"], tables["eq16"],
