@@ -15,6 +15,7 @@ from rollsphere.dynamics.ibm import PARTNER_CLEARANCE, ImmersedBoundary
 from rollsphere.discrete.grid import Grid
 from rollsphere.scene import bed as bedmod
 from rollsphere.scene.load import SceneError
+from rollsphere.io.runfile import read_run
 from rollsphere.scene.resolve import load_scene
 
 from test_restart import assert_bitwise_equal
@@ -275,3 +276,45 @@ def test_average_from_sums_the_window_into_one_record():
               "rows_solid", "rows_inner"):
         total = sum(r[k] for r in recs)
         assert np.allclose(window[k], total, rtol=1e-12, atol=1e-15 * np.abs(total).max()), k
+
+
+def test_history_particles_thins_the_forces_and_histories_are_compressed(tmp_path):
+    # output.history_particles keeps the forces of the listed grains only: the same numbers as
+    # the columns of a full history, the state of every grain, and the datasets chunked and
+    # compressed (io.runfile.write_history)
+    import h5py
+
+    def run(out, *sets):
+        cmd = [sys.executable, "-m", "rollsphere", "run", SCENE, "--out", str(out), "--quiet"]
+        for s in SMALL + ["time.t_end=0.05", "output.history_every=1", *sets]:
+            cmd += ["--set", s]
+        res = subprocess.run(cmd, capture_output=True, text=True)
+        assert res.returncode == 0, res.stderr
+        return read_run(out / "run.h5")["particles"]
+
+    full = run(tmp_path / "full", "output.history_particles=all")
+    thin = run(tmp_path / "thin", "output.history_particles=[2, 7]")
+    assert list(thin["attrs"]["force_particles"]) == [2, 7]
+    assert list(full["attrs"]["force_particles"]) == list(range(16))
+    for name in ("position", "velocity", "angular_velocity", "wall_contact", "time"):
+        assert np.array_equal(full[name], thin[name]), name
+    for name in ("force_hydro", "torque_collision", "force_collision_normal"):
+        assert thin[name].shape[1] == 2
+        assert np.array_equal(full[name][:, [2, 7]], thin[name]), name
+    with h5py.File(tmp_path / "thin" / "run.h5") as f:
+        ds = f["particles/velocity"]
+        assert ds.chunks is not None and ds.compression == "gzip" and ds.shuffle
+    import json
+
+    rolling = [p["rolling"] for p in json.loads((tmp_path / "thin" / "summary.json").read_text())[
+        "particles"]]
+    full_rolling = [p["rolling"] for p in json.loads((tmp_path / "full" / "summary.json").read_text())[
+        "particles"]]
+    assert rolling[2] == full_rolling[2]
+    assert rolling[3]["in_contact"]["force_ratio_tangential_normal"] is None
+    assert rolling[3]["in_contact"]["rolling_ratio"] == full_rolling[3]["in_contact"]["rolling_ratio"]
+
+
+def test_history_particles_out_of_range_is_refused():
+    with pytest.raises(SceneError, match=r"output.history_particles: index 16 \(allowed: 0 to 15"):
+        small_scene("output.history_particles=[3, 16]")

@@ -21,5 +21,7 @@ ibm: {forcing: auto}
 # a grain's weight) is 2 pi sqrt(1e-3 R_p / (1.5 |g|)) = 0.011 here; 30 particle sub-steps (dt/15)
 # per period need dt <= 0.0054 (docs/methods.md §12: at the first step's dt of 0.023 the bed blew up)
 time: {t_end: 20, unit: t_ref, cfl: 0.5, dt_max: 0.005}
-output: {checkpoint_every: 200, history_every: 5}
+# the grains' forces are in the budget ledger (Eqs. 15-16); the history keeps every grain's state
+# (the bed's measures need it) and the forces of the grains listed in history_particles
+output: {checkpoint_every: 200, history_every: 5, history_particles: []}
 budgets: {enabled: true, window_steps: 1}

@@ -131,7 +131,8 @@ def particle_rolling_state(*, radius, ly, wall_velocities, x, u, omega, f_normal
     that state. ``wall_velocities``: {"bottom": (u, w), "top": (u, w)}. ``history`` (optional):
     dict of arrays over the samples, ``time`` (m,), ``position``, ``velocity``,
     ``angular_velocity``, ``force_collision_normal``, ``force_collision_tangential`` (m, 3) and
-    ``wall_contact`` (m,) for this particle; its statistics leave out the sample at t = 0 (no
+    ``wall_contact`` (m,) for this particle (the forces may be missing: then no force-ratio
+    statistics); its statistics leave out the sample at t = 0 (no
     step has ended there: no forces, no contact state).
     """
     wall, gap = nearest_wall(x[1], radius, ly)
@@ -175,10 +176,11 @@ def particle_rolling_state(*, radius, ly, wall_velocities, x, u, omega, f_normal
                 hslip[sel] = slip_velocity(hu[sel], hw[sel], radius, name, wall_velocities[name])
                 hroll[sel] = is_rolling(hu[sel], hslip[sel], wall_velocities[name])
                 hratio[sel] = rolling_ratio(hu[sel], hslip[sel], wall_velocities[name])
-        fr = force_ratio(h["force_collision_tangential"], h["force_collision_normal"])
         stats = {"slip_velocity_x": _stats(hslip[in_contact, 0]),
-                 "rolling_ratio": _stats(hratio[in_contact]),
-                 "force_ratio_tangential_normal": _stats(fr[in_contact])}
+                 "rolling_ratio": _stats(hratio[in_contact]), "force_ratio_tangential_normal": None}
+        if "force_collision_normal" in h:  # not for a particle left out of output.history_particles
+            fr = force_ratio(h["force_collision_tangential"], h["force_collision_normal"])
+            stats["force_ratio_tangential_normal"] = _stats(fr[in_contact])
         since = rolling_since(t, hroll, t_end, rolls_now)
     out["in_contact"] = stats
     out["rolling_since"] = since

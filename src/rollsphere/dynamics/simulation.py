@@ -238,11 +238,18 @@ class Simulation:
         h.setdefault("time", []).append(self.time)
         for name, arr in zip(STATE_NAMES, (p.x, p.u, p.omega)):
             h.setdefault(name, []).append(arr.copy())
+        listed = self.history_particles()
         for name in FORCE_NAMES:
-            h.setdefault(name, []).append(self.step_forces[name].copy())
+            h.setdefault(name, []).append(self.step_forces[name][listed])  # a copy
         h.setdefault("wall_contact", []).append(self.wall_contact())
         # the domain mean of u (the fluid inside the grains included): the flow rate of a bed
         h.setdefault("bulk_velocity", []).append(float(self.fluid.state.u.mean()))
+
+    def history_particles(self) -> np.ndarray:
+        """Indices of the particles whose forces and torques the history records
+        (output.history_particles; all by default)."""
+        listed = self.scene["output"].get("history_particles", "all")
+        return np.arange(self.particles.n) if listed == "all" else np.asarray(listed, dtype=np.int64)
 
     def wall_contact(self) -> np.ndarray:
         """(n,) wall-contact code of every particle now: 0 none, 1 sticking, 2 sliding
@@ -258,9 +265,12 @@ class Simulation:
         walls = {"bottom": tuple(wl["bottom_velocity"]), "top": tuple(wl["top_velocity"])}
         codes = self.wall_contact()
         hist = {k: np.asarray(v) for k, v in self.history.items()}
+        column = {int(n): c for c, n in enumerate(self.history_particles())}
         out = []
         for n in range(p.n):
-            h = {k: v[:, n] if v.ndim > 1 else v for k, v in hist.items()}
+            h = {k: v[:, n] if v.ndim > 1 else v for k, v in hist.items() if k not in FORCE_NAMES}
+            if n in column:
+                h.update({k: hist[k][:, column[n]] for k in FORCE_NAMES if k in hist})
             out.append(particle_rolling_state(
                 radius=float(p.radius[n]), ly=self.grid.ly, wall_velocities=walls, x=p.x[n],
                 u=p.u[n], omega=p.omega[n], f_normal=f["force_collision_normal"][n],

@@ -11,6 +11,7 @@ import h5py
 
 from .atomic import _to_json, atomic_output, hdf5_output
 from .provenance import provenance, write_provenance_attrs
+from .runfile import write_history
 
 CHECKPOINT_FORMAT = "rollsphere-checkpoint-1"
 # scene keys that may change between a checkpoint and a resumed run
@@ -45,7 +46,10 @@ def save_checkpoint(sim, path: Path, wall_time: float):
             f.attrs["max_divergence"] = sim.max_divergence
             write_provenance_attrs(f, provenance(sim.scene, sim.threads, wall_time))
             for n, (name, arr) in enumerate(sim.state_dict().items()):
-                f.create_dataset(name, data=arr)
+                if name.startswith("history/"):
+                    write_history(f, name, arr)
+                else:
+                    f.create_dataset(name, data=arr)
                 if n == 1:
                     fault_injection("checkpoint", sim.step_count)
 

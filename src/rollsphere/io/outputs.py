@@ -18,7 +18,8 @@ def particle_history(sim):
         return None
     out = {name: np.array(v) for name, v in sim.history.items()}
     p = sim.particles
-    out["attrs"] = {"diameter": p.diameter, "density": p.density, "motion": p.motion}
+    out["attrs"] = {"diameter": p.diameter, "density": p.density, "motion": p.motion,
+                    "force_particles": sim.history_particles()}  # the forces' particle columns
     return out
 
 

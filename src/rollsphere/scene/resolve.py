@@ -366,6 +366,13 @@ def _resolve(raw: dict) -> dict:
         raise SceneError(f"output.snapshots: {snaps[-1] / tscale:g} is after time.t_end "
                          f"(allowed: <= {t['t_end']:g})")
     out["output"] = dict(s["output"], snapshots=snaps)
+    n_grains = len(particles) + (bed["count"] if bed else 0)
+    listed = s["output"]["history_particles"]
+    if listed != "all":
+        if listed and max(listed) >= n_grains:
+            raise SceneError(f"output.history_particles: index {max(listed)} (allowed: 0 to "
+                             f"{n_grains - 1}, the scene's particles)")
+        out["output"]["history_particles"] = sorted(int(i) for i in listed)
     grains = particles + ([{"density": bed["density"], "motion": "free"}] if bed else [])
     out["ibm"] = dict(s["ibm"], forcing=_forcing(s["ibm"]["forcing"], grains, rho))
     col = s["collisions"]

@@ -362,6 +362,12 @@ properties:
         type: integer
         minimum: 1
         default: 1
+      history_particles:
+        description: "particles whose forces and torques the history records: all, or a list of their indices (the position, velocity, angular velocity and wall contact of every particle are always recorded; a bed's measures need them)"
+        oneOf:
+          - {const: all}
+          - {type: array, items: {type: integer, minimum: 0}, uniqueItems: true}
+        default: all
   budgets:
     type: object
     additionalProperties: false
