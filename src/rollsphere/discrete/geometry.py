@@ -186,11 +186,37 @@ def edge_fraction(centre, r, h, ny):
     lies half outside the fluid, so there phi is the part of the wall face the sphere covers: the
     same rule on the 4 corners of the dual face in the wall plane (zero unless the sphere cuts
     the wall; for the paper's resting sphere, overlap 3e-4 D, a few small values)."""
-    lo, alpha = volume_fraction(centre, r, h, EDGE_XY)
-    for b, j in enumerate(range(lo[1], lo[1] + alpha.shape[1])):
+    centre = np.ascontiguousarray(centre, dtype=float)
+    i0, j0, k0, size = particle_box(centre, r, h, EDGE_XY)
+    alpha = np.zeros((size, size, size))
+    _edge_fraction_box(centre, r, h, ny, i0, j0, k0, alpha)
+    return np.array([i0, j0, k0], dtype=np.int64), alpha
+
+
+def edge_box_size(radius, h) -> int:
+    """The edge of the largest box of ``edge_fraction`` over spheres of these radii."""
+    return int(math.ceil(2.0 * float(np.max(radius)) / h)) + 3 if np.size(radius) else 0
+
+
+@nb.njit(cache=True)
+def edge_fractions(x, radius, h, ny, lo, alpha):
+    """``edge_fraction`` of every sphere at once: lo[p] its box origin, alpha[p] its phi on the
+    box, zero-padded to alpha.shape[1:] (``edge_box_size``)."""
+    for p in range(x.shape[0]):
+        i0, j0, k0, size = particle_box(x[p], radius[p], h, EDGE_XY)
+        lo[p, 0], lo[p, 1], lo[p, 2] = i0, j0, k0
+        alpha[p] = 0.0
+        _edge_fraction_box(x[p], radius[p], h, ny, i0, j0, k0, alpha[p, :size, :size, :size])
+
+
+@nb.njit(cache=True)
+def _edge_fraction_box(centre, r, h, ny, i0, j0, k0, out):
+    """phi of one sphere at the x-y edges of the box at (i0, j0, k0) (``edge_fraction``)."""
+    volume_fraction_box(EDGE_XY, centre, r, h, i0, j0, k0, out)
+    for b in range(out.shape[1]):
+        j = j0 + b
         if j == 0 or j == ny:
-            wall_face_fraction(centre, r, h, j * h, lo[0], lo[2], alpha[:, b, :])
-    return lo, alpha
+            wall_face_fraction(centre, r, h, j * h, i0, k0, out[:, b, :])
 
 
 @nb.njit(cache=True)

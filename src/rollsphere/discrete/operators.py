@@ -288,3 +288,12 @@ def edge_fluxes_phi(u, v, wall_lo, wall_hi, dx, dy, alpha, i0, j0, k0, visc, con
                 dvdx = (v[i, j, k] - v[im, j, k]) / dx
                 visc[j] += ph * (dudy + dvdx)
                 conv[j] += ph * 0.25 * (v[im, j, k] + v[i, j, k]) * (below + above)
+
+
+@nb.njit(cache=True)
+def edge_fluxes_phi_all(u, v, wall_lo, wall_hi, dx, dy, alpha, lo, visc, conv):
+    """``edge_fluxes_phi`` of every particle p (alpha[p] on the box at lo[p], zero-padded: the
+    zeros are skipped, so the sums are those of one call per particle)."""
+    for p in range(alpha.shape[0]):
+        edge_fluxes_phi(u, v, wall_lo, wall_hi, dx, dy, alpha[p], lo[p, 0], lo[p, 1], lo[p, 2],
+                        visc, conv)

@@ -48,8 +48,8 @@ from collections import deque
 import numpy as np
 
 from ..discrete import operators as op
-from ..discrete.geometry import edge_fraction
-from ..discrete.operators import edge_fluxes_phi
+from ..discrete.geometry import edge_box_size, edge_fractions
+from ..discrete.operators import edge_fluxes_phi_all
 from ..discrete.rk3 import ALPHA, GAMMA, ZETA
 from .ibm import marker_rows, plane_profile
 
@@ -139,7 +139,10 @@ class MomentumLedger:
         self.steps = 0
         self._uv_old = np.zeros(self.grid.ny + 1)
         self._uv_phi_old = np.zeros(self.grid.ny + 1)
-        self._phi = None
+        # the particles' phi at the x-y edges, one zero-padded box each (geometry.edge_fractions)
+        size = 0 if particles is None else edge_box_size(particles.radius, self.grid.dx)
+        self._phi_lo = np.zeros((self.n_p, 3), dtype=np.int64)
+        self._phi = np.zeros((self.n_p, size, size, size))
         self.current = None
         self.levels: deque = deque(maxlen=LEVELS)
         # the inner integral by rows at the last sub-step (integrated inner fluid) and the
@@ -257,10 +260,9 @@ class MomentumLedger:
         g, fl = self.grid, self.fluid
         visc = np.zeros(g.ny + 1)
         conv = np.zeros(g.ny + 1)
-        if self._phi is not None:
-            for lo, alpha in self._phi:
-                edge_fluxes_phi(u, v, fl.wall_bottom[0], fl.wall_top[0], g.dx, g.dy, alpha,
-                                lo[0], lo[1], lo[2], visc, conv)
+        if self.n_p:
+            edge_fluxes_phi_all(u, v, fl.wall_bottom[0], fl.wall_top[0], g.dx, g.dy, self._phi,
+                                self._phi_lo, visc, conv)
         scale = 1.0 / (g.nx * g.nz)
         return visc * scale, conv * scale
 
@@ -268,7 +270,7 @@ class MomentumLedger:
         s, rec, g = fluid.state, self.current, self.grid
         if self.n_p:
             p = self.particles
-            self._phi = [edge_fraction(p.x[n], p.radius[n], g.dx, g.ny) for n in range(self.n_p)]
+            edge_fractions(p.x, p.radius, g.dx, g.ny, self._phi_lo, self._phi)
         uv = op.plane_mean_uv(s.u, s.v)
         visc_phi, uv_phi = self._edge_phi_profiles(s.u, s.v)
         rec["convective"] -= fluid.rho * (GAMMA[k] * dt * uv + ZETA[k] * dt * self._uv_old)
