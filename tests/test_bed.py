@@ -200,8 +200,8 @@ def test_pair_list_gives_the_forces_of_a_search_at_every_evaluation(small_bed):
 
     a = fresh()
     ka = a._kernel_args()
-    xa, ua, wa, *_, rfa, ria = _integrate(0.0, 0.01, 0.02, 40, x0, u0, w0, f_ext, f_ext * 0, *args,
-                                          *ka)
+    xa, ua, wa, *_, rfa, ria, searches = _integrate(0.0, 0.01, 0.02, 40, x0, u0, w0, f_ext,
+                                                    f_ext * 0, *args, *ka)
     b = fresh()
     kb = b._kernel_args()
     consts, rf, ri, reach, search = kb[:11], kb[11], kb[12], kb[13], kb[14]
@@ -218,6 +218,7 @@ def test_pair_list_gives_the_forces_of_a_search_at_every_evaluation(small_bed):
                           ri, reach)
     moved = np.sqrt(((x - x0) ** 2).sum(axis=1)).max()
     assert moved > 0.05 * r.min()  # more than the half skin: the list was rebuilt
+    assert 2 <= searches < 80  # one search, rebuilt, but not once per force evaluation
     assert ri[:, 2].sum() > 0  # contacts happened
     for got, want in ((xa, x), (ua, u), (wa, w), (rfa, rf), (ria, ri)):
         assert np.array_equal(got, want)

@@ -100,11 +100,14 @@ def _moved(x, x_ref, lx, lz):
 @numba.njit(cache=True)
 def _listed(x, x_ref, pairs, skin, radius, free, lx, ly, lz, reach, pair_search):
     """The candidates at x from the pair list, rebuilt (and x_ref moved to x) when a particle has
-    moved more than half the skin since x_ref; returns (candidates, pairs, x_ref)."""
+    moved more than half the skin since x_ref; returns (candidates, pairs, x_ref, 1 if rebuilt
+    else 0)."""
+    rebuilt = 0
     if pair_search is not None and _moved(x, x_ref, lx, lz) > 0.5 * skin:
         pairs = pair_list(x, radius, free, lx, ly, lz, reach + skin)
         x_ref = x.copy()
-    return listed_candidates(x, radius, free, ly, reach, pairs, pair_search), pairs, x_ref
+        rebuilt = 1
+    return listed_candidates(x, radius, free, ly, reach, pairs, pair_search), pairs, x_ref, rebuilt
 
 
 @numba.njit(cache=True)
@@ -114,7 +117,8 @@ def _integrate(t, dt, span, n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, movi
     """The sub-step loop of :func:`integrate` (Heun, springs, wrap; ``moving`` the particles it
     advances, ``free`` the model's); returns x, u, omega, the accumulated
     sum(delta (F_c0 + F_c1)/2) of the force, the torque and the normal, tangential and lubrication
-    parts and the bottom and the top wall's parts, and the records."""
+    parts and the bottom and the top wall's parts, the records, and the pair searches it did
+    (cell-list builds of the pair list)."""
     n = x.shape[0]
     delta = span / n_sub
     acc_f = np.zeros((n, 3))
@@ -130,19 +134,23 @@ def _integrate(t, dt, span, n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, movi
     skin = SKIN * radius.min()
     pairs = np.zeros((0, 2), dtype=np.int64)
     x_ref = x
+    searches = 0
     if pair_search is not None:
         pairs = pair_list(x, radius, free, lx, ly, lz, reach + skin)
         x_ref = x.copy()
+        searches = 1
     for i in range(n_sub):
         ti = t + i * delta
-        cand, pairs, x_ref = _listed(x, x_ref, pairs, skin, radius, free, lx, ly, lz, reach,
-                                     pair_search)
+        cand, pairs, x_ref, rebuilt = _listed(x, x_ref, pairs, skin, radius, free, lx, ly, lz,
+                                              reach, pair_search)
+        searches += rebuilt
         rec_f, rec_i, F0, T0, n0, s0, l0, fw0 = _forces_of(ti, dt, x, u, omega, radius, mass, free,
                                                       u_crit, k_grav, rho, lx, ly, lz, wall_vel,
                                                       prm, rec_f, rec_i, cand)
         x1, u1, w1 = _heun_predict(delta, x, u, omega, F_ext, T_ext, F0, T0, inv_m, inv_i, moving)
-        cand, pairs, x_ref = _listed(x1, x_ref, pairs, skin, radius, free, lx, ly, lz, reach,
-                                     pair_search)
+        cand, pairs, x_ref, rebuilt = _listed(x1, x_ref, pairs, skin, radius, free, lx, ly, lz,
+                                              reach, pair_search)
+        searches += rebuilt
         rec_f, rec_i, F1, T1, n1, s1, l1, fw1 = _forces_of(ti + delta, dt, x1, u1, w1, radius, mass,
                                                       free, u_crit, k_grav, rho, lx, ly, lz,
                                                       wall_vel, prm, rec_f, rec_i, cand)
@@ -158,6 +166,6 @@ def _integrate(t, dt, span, n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, movi
                 acc_w[a, d] += half * (fw0[a, d + 3] + fw1[a, d + 3])
         rec_f, rec_i = _advance(delta, x, u, omega, radius, lx, ly, lz, wall_vel, prm, rec_f, rec_i,
                                 reach)
-    return x, u, omega, acc_f, acc_t, acc_n, acc_s, acc_l, acc_b, acc_w, rec_f, rec_i
+    return x, u, omega, acc_f, acc_t, acc_n, acc_s, acc_l, acc_b, acc_w, rec_f, rec_i, searches
 
 

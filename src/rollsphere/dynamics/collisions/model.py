@@ -254,7 +254,6 @@ def integrate(model: CollisionModel, t, dt, span, n_sub, x, u, omega, F_ext, T_e
         raise ValueError(f"collisions: n_sub = {n_sub} must be >= 1")
     if not span > 0:
         raise ValueError(f"collisions: span = {span!r} must be > 0")
-    n = model.n
     x = np.ascontiguousarray(x, dtype=np.float64)
     u = np.ascontiguousarray(u, dtype=np.float64)
     omega = np.ascontiguousarray(omega, dtype=np.float64)
@@ -268,10 +267,10 @@ def integrate(model: CollisionModel, t, dt, span, n_sub, x, u, omega, F_ext, T_e
     if not dt > 0:
         raise ValueError(f"collisions: dt = {dt!r} must be > 0")
     args = model._kernel_args()
-    x, u, omega, *acc, model.rec_f, model.rec_i = _integrate(
+    x, u, omega, *acc, model.rec_f, model.rec_i, searches = _integrate(
         float(t), float(dt), float(span), n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, free,
         *args)
-    model.n_pair_searches += 2 * n_sub * (n > 1)
+    model.n_pair_searches += searches
     names = ("force", "torque") + tuple(f"force_{part}" for part in COLLISION_PARTS)
     out = {k: v / span for k, v in zip(names, acc)}
     out.update(x=x, u=u, omega=omega)
