@@ -319,3 +319,22 @@ def test_history_particles_thins_the_forces_and_histories_are_compressed(tmp_pat
 def test_history_particles_out_of_range_is_refused():
     with pytest.raises(SceneError, match=r"output.history_particles: index 16 \(allowed: 0 to 15"):
         small_scene("output.history_particles=[3, 16]")
+
+
+def test_flow_rate_fits_recover_a_cubic_law_with_a_threshold():
+    # synthetic flow rates: q = A (theta - theta_c)^3 above theta_c = 0.12 (the law of
+    # Aussillous et al. 2013 / Kidanemariam & Uhlmann 2014), and one run below the threshold
+    from rollsphere.analysis.bed import flow_rate_fits
+
+    theta = np.array([0.1, 0.2, 0.3, 0.5, 0.8])
+    q = np.where(theta > 0.12, 0.7 * np.clip(theta - 0.12, 0, None) ** 3, 1e-6)
+    fit = flow_rate_fits(theta, q, mobile=theta > 0.12)
+    assert fit["mobile_runs"] == 4
+    assert fit["threshold"] == pytest.approx(0.12, rel=1e-10)
+    assert fit["cubic_prefactor"] == pytest.approx(0.7, rel=1e-10)
+    assert 3.0 < fit["exponent"] < 6.0  # a threshold steepens the apparent power law
+    pure = flow_rate_fits(theta[1:], 2.0 * theta[1:] ** 3)
+    assert pure["exponent"] == pytest.approx(3.0, rel=1e-12)
+    assert pure["prefactor"] == pytest.approx(2.0, rel=1e-10)
+    assert pure["threshold"] == pytest.approx(0.0, abs=1e-12)
+    assert np.isnan(flow_rate_fits(theta[:2], q[:2], mobile=[False, True])["exponent"])

@@ -25,11 +25,12 @@ for run_id, theta_set, h5 in zip(sm.params.runs, sm.params.shields, sm.input.h5)
     profiles.append((f"theta_set {theta_set:g}", tables["mixture_local"], tables["eq16"],
                      run["scene"]["reference"]["sigma_ref"]))
 df = pd.DataFrame(rows).sort_values("theta").reset_index(drop=True)
-fits = bed.flow_rate_fits(df["theta"], df["q_p_over_q_f"])
+mobile = df["q_p_over_q_f"] > bed.MOBILE_Q
+fits = {q: bed.flow_rate_fits(df["theta"], df[q], mobile) for q in ("q_viscous", "q_p_over_q_f")}
 write_csv(sm.output.csv, df)
 print(df.to_string(index=False))
-print(fits)
-fit_df = pd.DataFrame([fits])
+fit_df = pd.DataFrame([{"flow_rate": q, **f} for q, f in fits.items()])
+print(fit_df.to_string(index=False))
 write_html(sm.output.html, "Mobile bed: flow rate against the Shields number", [
     (None, df.drop(columns=["run"]),
      "Means over the window t >= bed.window_start (solver units; theta is the bed's Shields "
@@ -37,8 +38,10 @@ write_html(sm.output.html, "Mobile bed: flow rate against the Shields number", [
      "h_f the clear fluid's height, h_m the mobile layer, gap_* the largest gaps of the mixture "
      "balance in sigma_ref: Eq. 16 in the paper's form, and locally closed)."),
     ("Fits over the runs with q_p/q_f > 1e-4", fit_df,
-     "exponent: q_p/q_f = a theta^n; threshold: q_p/q_f = A (theta - theta_c)^3. The reference "
-     "(Aussillous et al. 2013, Kidanemariam & Uhlmann 2014): n = 3 above the threshold."),
+     "exponent: q = a theta^n; threshold: q = A (theta - theta_c)^3, for the viscous-scaled "
+     "particle flow rate q_v = q_p mu / ((rho_p - rho_f) g D^3) and for q_p/q_f. References: n = 3 "
+     "above the threshold (Aussillous et al. 2013, Kidanemariam & Uhlmann 2014); 1.75 +- 0.25 for "
+     "the Einstein number against theta - theta_c (Lobkovsky et al. 2008)."),
 ])
 plots.bed_flow_rate(df, fits, bed.AUSSILLOUS_B17, sm.output.plot)
 plots.bed_budgets(profiles, sm.output.budgets)

@@ -10,6 +10,11 @@
 * the Shields number of the bed theta = tau_i / ((rho_p - rho_f) |g| D) with the laminar stress of
   the clear fluid, tau_i = 6 mu_f q_f / h_f^2 (the Poiseuille flow of rate q_f between the bed
   and the top wall, as [B17] Eq. 32 and Aussillous et al.);
+* the particle flow rate in the viscous scaling, q_v = q_p mu_f / ((rho_p - rho_f) |g| D^3) (the
+  Stokes settling scale (rho_p - rho_f) g D^2 / mu_f times D, the scale of laminar bedload in
+  Charru, Mouilleron & Eiff 2004 and Ouriemi, Aussillous & Guazzelli 2009 as I recall them, not
+  checked against the papers here), and the Einstein number q_p / sqrt(g' D^3): at one Galileo
+  number the two differ by a constant, so their exponents against theta agree;
 * the mean particle velocity profile u_p(y) (slice-weighted) and the mobile layer's thickness h_m:
   from the lowest height where u_p(y) reaches ``MOBILE_FRACTION`` = 1 % of its value at y_i, up to
   y_i.
@@ -133,6 +138,10 @@ def bed_measures(run, t0: float) -> dict:
     out["galileo"] = math.sqrt(g_red * s["diameter"] ** 3) / nu
     out["q_p_over_q_f"] = out["q_p"] / out["q_f"] if out["q_f"] else float("nan")
     out["q_p_over_nu"] = out["q_p"] / nu
+    drho = rho_p - sc["fluid"]["density"]
+    out["q_viscous"] = out["q_p"] * sc["fluid"]["viscosity"] / (
+        drho * float(np.linalg.norm(sc["gravity"])) * s["diameter"] ** 3)
+    out["einstein"] = out["q_p"] / math.sqrt(g_red * s["diameter"] ** 3)
     out["re_bulk"] = out["q_f"] / nu  # Re_b = q_f / nu ([B17] Eq. 31)
     out["h_f_over_d"] = out["h_f"] / s["diameter"]
     out["h_m_over_d"] = out["h_m"] / s["diameter"]
@@ -151,15 +160,22 @@ AUSSILLOUS_B17 = (
     ("A10", 0.35, 7.04e-3, 5.17e-3, 8.91e-3),
 )
 MOBILE_Q = 1e-4  # q_p / q_f above which a run is taken as above the threshold (for the fits)
+# exponents of the flow rate against the Shields number in laminar bedload experiments and
+# simulations (the abstracts of the papers): 3 above the threshold (Aussillous et al. 2013;
+# Kidanemariam & Uhlmann 2014, their normalisation not read here), and 1.75 +- 0.25 for the
+# Einstein number against theta - theta_c with the bed height offset by half a grain (Lobkovsky,
+# Orpe, Molloy, Kudrolli & Rothman 2008, J. Fluid Mech. 605, 47-58)
+EXPONENT_REFERENCES = (("Aussillous et al. 2013; Kidanemariam & Uhlmann 2014", 3.0, 0.3),
+                       ("Lobkovsky et al. 2008 (Einstein number, theta - theta_c)", 1.75, 0.25))
 
 
-def flow_rate_fits(theta, q) -> dict:
-    """The fits of the particle flow rate q (= q_p / q_f) against the bed's Shields number over
-    the mobile runs (q > MOBILE_Q): the power law q = a theta^n (least squares in logs) and the cubic law
-    with a threshold q = A (theta - theta_c)^3 (least squares of q^(1/3) against theta). NaN where
-    fewer than two runs are mobile."""
+def flow_rate_fits(theta, q, mobile=None) -> dict:
+    """The fits of a particle flow rate q against the bed's Shields number over the mobile runs
+    (``mobile``, default q > MOBILE_Q, meant for q = q_p / q_f): the power law q = a theta^n (least
+    squares in logs) and the cubic law with a threshold q = A (theta - theta_c)^3 (least squares
+    of q^(1/3) against theta). NaN where fewer than two runs are mobile."""
     theta, q = np.asarray(theta, dtype=float), np.asarray(q, dtype=float)
-    sel = q > MOBILE_Q
+    sel = q > MOBILE_Q if mobile is None else np.asarray(mobile, dtype=bool)
     out = {"mobile_runs": int(sel.sum()), "exponent": np.nan, "prefactor": np.nan,
            "threshold": np.nan, "cubic_prefactor": np.nan}
     if sel.sum() < 2:

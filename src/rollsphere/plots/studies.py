@@ -179,29 +179,35 @@ def stability_map(df: pd.DataFrame, path):
 
 
 def bed_flow_rate(df, fits, reference, path):
-    """The bed study: q_p / q_f against the bed's Shields number (the window's means, bars one
-    standard deviation of theta), the fitted laws and the reference cases."""
-    fig, ax = plt.subplots(figsize=(5.2, 4.0))
-    ax.errorbar(df["theta"], df["q_p_over_q_f"], xerr=df["theta_std"], fmt="o", color="C0",
-                label="rollsphere (window means)")
+    """The bed study against the bed's Shields number (the window's means, bars one standard
+    deviation of theta): left the viscous-scaled particle flow rate q_v, right q_p / q_f with the
+    reference cases; each with its fitted laws (``fits`` keyed by the column)."""
+    fig, axes = plt.subplots(1, 2, figsize=(9.6, 4.0))
     th = np.linspace(max(df["theta"].min() * 0.8, 1e-3), df["theta"].max() * 1.2, 100)
-    if np.isfinite(fits.get("threshold", np.nan)):
-        tc = fits["threshold"]
-        q3 = fits["cubic_prefactor"] * np.clip(th - tc, 0, None) ** 3
-        ax.plot(th[q3 > 0], q3[q3 > 0], "C0--",
-                label=f"A (theta - theta_c)^3 (fit, theta_c = {tc:.3g})")
-    if np.isfinite(fits.get("exponent", np.nan)):
-        ax.plot(th, fits["prefactor"] * th ** fits["exponent"], "C1:",
-                label=f"a theta^{fits['exponent']:.2f} (fit)")
+    for ax, col, label in ((axes[0], "q_viscous", "q_v = q_p mu / ((rho_p - rho_f) g D^3)"),
+                           (axes[1], "q_p_over_q_f", "q_p / q_f")):
+        f = fits[col]
+        ax.errorbar(df["theta"], df[col], xerr=df["theta_std"], fmt="o", color="C0",
+                    label="rollsphere (window means)")
+        if np.isfinite(f.get("threshold", np.nan)):
+            tc = f["threshold"]
+            q3 = f["cubic_prefactor"] * np.clip(th - tc, 0, None) ** 3
+            ax.plot(th[q3 > 0], q3[q3 > 0], "C0--",
+                    label=f"A (theta - theta_c)^3 (fit, theta_c = {tc:.3g})")
+        if np.isfinite(f.get("exponent", np.nan)):
+            ax.plot(th, f["prefactor"] * th ** f["exponent"], "C1:",
+                    label=f"a theta^{f['exponent']:.2f} (fit)")
+        ax.set_xscale("log")
+        ax.set_yscale("log")
+        log_ticks(ax.xaxis)
+        ax.set_xlabel("bed Shields number theta = 6 mu q_f / (h_f^2 (rho_p - rho_f) g D)",
+                      fontsize=8)
+        ax.set_ylabel(label)
     for i, (case, theta, q, lo, hi) in enumerate(reference):
-        ax.errorbar([theta], [q], yerr=[[q - lo], [hi - q]], fmt="s", color="C3", mfc="none",
-                    label="Aussillous et al. 2013 (via Biegert et al. 2017)" if i == 0 else None)
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    log_ticks(ax.xaxis)
-    ax.set_xlabel("bed Shields number theta = 6 mu q_f / (h_f^2 (rho_p - rho_f) g D)", fontsize=8)
-    ax.set_ylabel("q_p / q_f")
-    ax.legend(fontsize=7)
+        axes[1].errorbar([theta], [q], yerr=[[q - lo], [hi - q]], fmt="s", color="C3", mfc="none",
+                         label="Aussillous et al. 2013 (via Biegert et al. 2017)" if i == 0 else None)
+    for ax in axes:
+        ax.legend(fontsize=7)
     fig.tight_layout()
     save_figure(fig, path)
 
