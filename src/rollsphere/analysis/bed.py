@@ -120,7 +120,8 @@ def bed_series(run) -> dict:
 
 def bed_measures(run, t0: float) -> dict:
     """Time averages over the records with t >= t0 of the series, with the standard deviations,
-    and the normalised flow rates q_p / q_f and q_p / (nu) (the Einstein-like number of Aussillous
+    the trends of q_p, theta and h_f (mean of the window's second half less that of its first,
+    over the mean: 0 in a statistically steady window), and the normalised flow rates q_p / q_f and q_p / (nu) (the Einstein-like number of Aussillous
     et al., with nu = mu_f / rho_f), the Galileo number and the record count."""
     s = bed_series(run)
     sel = s["time"] >= t0 - 1e-12
@@ -131,6 +132,11 @@ def bed_measures(run, t0: float) -> dict:
     for k in ("y_i", "h_f", "q_p", "q_f", "theta", "h_m"):
         out[k] = float(np.mean(s[k][sel]))
         out[f"{k}_std"] = float(np.std(s[k][sel]))
+    # steadiness: the window's second half against its first, relative to the window's mean
+    first, second = np.array_split(np.flatnonzero(sel), 2)
+    for k in ("q_p", "theta", "h_f"):
+        out[f"{k}_trend"] = (float(np.mean(s[k][second]) - np.mean(s[k][first])) / out[k]
+                             if first.size and second.size and out[k] else float("nan"))
     sc = run["scene"]
     nu = sc["fluid"]["viscosity"] / sc["fluid"]["density"]
     rho_p = float(np.mean(run["particles"]["attrs"]["density"]))
