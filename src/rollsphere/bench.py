@@ -336,15 +336,20 @@ def bed_scene(n: int, cpd: float = 8.0, size=(16, 8, 16)) -> dict:
         "bed.fixed_bottom_layer=false", "initial.flow=laminar"])
 
 
-def bed_scaling(counts, threads: int, steps: int, batches: int, cpd: float = 8.0):
+def bed_scaling(counts, threads: int, steps: int, batches: int, cpd: float = 8.0,
+                compare_threads: int | None = None):
     """Cost of a step against the number of grains at a fixed grid (issue 17): for each count, the
-    step's median, its phases and the collision model's share; a table at the end."""
+    step's median, its phases and the collision model's share; a table at the end. With
+    ``compare_threads`` T each bed is stepped again on T threads in the same process (the same
+    settled bed, memoised), alternating one batch each, and the table gains the speed-up."""
+    from .discrete.threads import set_threads
     from .dynamics.simulation import Simulation
 
     rows = []
     for n in counts:
         t0 = time.perf_counter()
         scene = bed_scene(n, cpd)
+        set_threads(threads)
         sim = Simulation(scene, threads=threads)
         setup = time.perf_counter() - t0
         warm, per_step = time_steps(sim, steps, batches)
@@ -352,18 +357,35 @@ def bed_scaling(counts, threads: int, steps: int, batches: int, cpd: float = 8.0
         med = statistics.median(per_step)
         phases = phase_lines(sim, steps, med, shares)
         ibm = sum(v for k, v in shares.items() if k.startswith(("IBM", "inner", "particle update")))
+        med_t = None
+        if compare_threads:
+            set_threads(compare_threads)
+            other = Simulation(scene, threads=compare_threads)
+            warm_t, _ = time_steps(other, steps, 0)
+            one, more = [], []
+            for _ in range(batches):  # A/B in turn: the same machine load for both
+                for s_, out, t in ((sim, one, threads), (other, more, compare_threads)):
+                    set_threads(t)
+                    out.extend(time_steps(s_, steps, 1)[1])
+            med, med_t = statistics.median(one), statistics.median(more)
+            report(f"bed of {n} grains, {compare_threads} threads", other.grid.cells,
+                   compare_threads, warm_t, more, [f"particles: {n}"])
+            print()
+            set_threads(threads)
         rows.append((n, sim.ibm.n_markers if sim.ibm else 0, med, ibm, shares.get("collisions", 0.0),
-                     setup))
+                     setup, med_t))
         report(f"bed of {n} grains", sim.grid.cells, threads, warm, per_step,
                [f"particles: {n}", f"set_up_with_settling_s: {setup:.2f}", *phases])
         print()
     print(f"bed scaling at {rows and sim.grid.cells} cells, {threads} thread(s): per step")
+    extra = f" {f'{compare_threads} thr ms':>10s} {'speed-up':>9s}" if compare_threads else ""
     print(f"  {'grains':>7s} {'markers':>8s} {'step ms':>9s} {'IBM+particles':>14s} "
-          f"{'collisions':>11s} {'ms per grain':>13s}")
+          f"{'collisions':>11s} {'ms per grain':>13s}{extra}")
     base = rows[0][2] * (1 - rows[0][3] - rows[0][4]) if rows else 0.0
-    for n, m, med, ibm, col, _ in rows:
+    for n, m, med, ibm, col, _, med_t in rows:
+        more = f" {med_t * 1e3:10.1f} {med / med_t:9.2f}" if med_t else ""
         print(f"  {n:7d} {m:8d} {med * 1e3:9.1f} {ibm:14.1%} {col:11.1%} "
-              f"{(med - base) / n * 1e3:13.3f}")
+              f"{(med - base) / n * 1e3:13.3f}{more}")
 
 
 _COLD_START = """

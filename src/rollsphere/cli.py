@@ -176,7 +176,11 @@ def cmd_bench(args) -> int:
     elif args.what == "cold-start":
         bench.cold_start(args.scene, args.set or [])
     elif args.what == "bed-scaling":
-        bench.bed_scaling(args.counts, args.threads, args.steps, args.batches)
+        if args.compare_threads:
+            _set_threads(args.compare_threads)  # the range check
+            _set_threads(args.threads)
+        bench.bed_scaling(args.counts, args.threads, args.steps, args.batches,
+                          compare_threads=args.compare_threads)
     return 0
 
 
@@ -271,6 +275,8 @@ def parser() -> argparse.ArgumentParser:
     b.add_argument("--set", action="append", metavar="KEY.PATH=VALUE", help="scene override")
     b.add_argument("--cells", type=int, default=48, help="N for an N^3 grid (default 48)")
     b.add_argument("--threads", type=int, default=1)
+    b.add_argument("--compare-threads", type=int, default=None, metavar="T",
+                   help="bed-scaling: also step each bed on T threads, A/B in one process")
     b.add_argument("--steps", type=int, default=10, help="steps per timed batch")
     b.add_argument("--batches", type=int, default=5, help="timed batches (the median is reported)")
     b.set_defaults(func=cmd_bench)
