@@ -145,6 +145,9 @@ BED = config["bed"]
 BED_STEM = Path(BED["scene"]).stem
 
 
+BED_SIZE = [f"bed.count={BED['count']}", f"grid.cells_per_diameter={fmt(BED['cells_per_diameter'])}"]
+
+
 @lru_cache(maxsize=None)
 def bed_reference():
     """The bed scene as resolved with the study's overrides: its viscosity, re_ref, gravity, t_ref
@@ -152,7 +155,7 @@ def bed_reference():
     from rollsphere.scene import SceneError, load_scene
 
     try:
-        sc = load_scene(BED["scene"], list(BED["overrides"]))
+        sc = load_scene(BED["scene"], BED_SIZE + list(BED["overrides"]))
     except SceneError as exc:
         raise WorkflowError(f"invalid workflow config: key 'bed.scene': {exc}") from None
     b, ref = sc["bed"], sc["reference"]
@@ -182,9 +185,7 @@ def bed_run(theta):
                 f"budgets.average_from={fmt(BED['window_start'])}"]
     RUNS.setdefault(rid, {
         "scene": BED["scene"],
-        "set": [f"bed.count={BED['count']}",
-                f"grid.cells_per_diameter={fmt(BED['cells_per_diameter'])}"] + vary
-               + list(BED["overrides"]),
+        "set": BED_SIZE + vary + list(BED["overrides"]),
         "shields": float(theta),
     })
     RUN_THREADS[rid] = int(BED["threads"])
