@@ -27,7 +27,7 @@ from dataclasses import replace
 import numba as nb
 import numpy as np
 
-from ..dynamics.collisions.integrator import _integrate
+from ..dynamics.collisions.integrator import _integrate_listed
 from .load import SceneError
 from .resolve import loose_height
 
@@ -225,16 +225,22 @@ def _settle(steps, check, t, dt, n_sub, t_min, rest, x, u, omega, weight, c_lin,
     f_ext = np.empty((n, 3))
     t_ext = np.empty((n, 3))
     speed = np.inf
+    # one pair list for all the sub-steps, searched again only when a grain has moved half its
+    # skin (the forces are those of a search per sub-step: collisions.integrator)
+    pairs = np.zeros((0, 2), dtype=np.int64)
+    x_ref = x
+    fresh = True
     for s in range(steps):
         for _ in range(n_sub):
             for a in range(n):
                 for d in range(3):
                     f_ext[a, d] = weight[a, d] - c_lin[a] * u[a, d]
                     t_ext[a, d] = -c_rot[a] * omega[a, d]
-            res = _integrate(t, dt, delta, 1, x, u, omega, f_ext, t_ext, inv_m, inv_i, free,
-                             radius, mass, free, u_crit, k_grav, rho, lx, ly, lz, wall_vel, prm,
-                             rec_f, rec_i, reach, pair_search)
+            res = _integrate_listed(t, dt, delta, 1, x, u, omega, f_ext, t_ext, inv_m, inv_i, free,
+                                    radius, mass, free, u_crit, k_grav, rho, lx, ly, lz, wall_vel,
+                                    prm, rec_f, rec_i, reach, pair_search, pairs, x_ref, fresh)
             x, u, omega, rec_f, rec_i = res[0], res[1], res[2], res[10], res[11]
+            pairs, x_ref, fresh = res[13], res[14], False
             t += delta
         if (s + 1) % check == 0 and t >= t_min:
             speed = 0.0

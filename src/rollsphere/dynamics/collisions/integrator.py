@@ -118,7 +118,22 @@ def _integrate(t, dt, span, n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, movi
     advances, ``free`` the model's); returns x, u, omega, the accumulated
     sum(delta (F_c0 + F_c1)/2) of the force, the torque and the normal, tangential and lubrication
     parts and the bottom and the top wall's parts, the records, and the pair searches it did
-    (cell-list builds of the pair list)."""
+    (cell-list builds of the pair list). Its pair list is searched at entry."""
+    out = _integrate_listed(t, dt, span, n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, moving,
+                            radius, mass, free, u_crit, k_grav, rho, lx, ly, lz, wall_vel, prm,
+                            rec_f, rec_i, reach, pair_search, np.zeros((0, 2), dtype=np.int64), x,
+                            True)
+    return out[:13]
+
+
+@numba.njit(cache=True)
+def _integrate_listed(t, dt, span, n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, moving, radius,
+                      mass, free, u_crit, k_grav, rho, lx, ly, lz, wall_vel, prm, rec_f, rec_i,
+                      reach, pair_search, pairs, x_ref, fresh):
+    """:func:`_integrate` with the pair list (``pairs`` within reach + skin of the positions
+    ``x_ref``) handed in and returned after the results (pairs, x_ref), so that a caller that
+    integrates span after span keeps one list (``fresh``: search it at entry). The forces are
+    those of a fresh list (every pair within reach is listed either way)."""
     n = x.shape[0]
     delta = span / n_sub
     acc_f = np.zeros((n, 3))
@@ -132,10 +147,8 @@ def _integrate(t, dt, span, n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, movi
     # than half the skin: every pair within reach is listed, so the forces are those of a search
     # at every evaluation (the extra pairs' records carry no force and are dropped by _advance)
     skin = SKIN * radius.min()
-    pairs = np.zeros((0, 2), dtype=np.int64)
-    x_ref = x
     searches = 0
-    if pair_search is not None:
+    if pair_search is not None and fresh:
         pairs = pair_list(x, radius, free, lx, ly, lz, reach + skin)
         x_ref = x.copy()
         searches = 1
@@ -166,6 +179,7 @@ def _integrate(t, dt, span, n_sub, x, u, omega, F_ext, T_ext, inv_m, inv_i, movi
                 acc_w[a, d] += half * (fw0[a, d + 3] + fw1[a, d + 3])
         rec_f, rec_i = _advance(delta, x, u, omega, radius, lx, ly, lz, wall_vel, prm, rec_f, rec_i,
                                 reach)
-    return x, u, omega, acc_f, acc_t, acc_n, acc_s, acc_l, acc_b, acc_w, rec_f, rec_i, searches
+    return (x, u, omega, acc_f, acc_t, acc_n, acc_s, acc_l, acc_b, acc_w, rec_f, rec_i, searches,
+            pairs, x_ref)
 
 
