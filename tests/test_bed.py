@@ -338,3 +338,26 @@ def test_flow_rate_fits_recover_a_cubic_law_with_a_threshold():
     assert pure["prefactor"] == pytest.approx(2.0, rel=1e-10)
     assert pure["threshold"] == pytest.approx(0.0, abs=1e-12)
     assert np.isnan(flow_rate_fits(theta[:2], q[:2], mobile=[False, True])["exponent"])
+
+
+def test_resume_with_other_history_particles_is_refused():
+    # the history's force columns are the listed particles': a resume may not change the list
+    from rollsphere.dynamics.simulation import Simulation
+
+    sim = Simulation(small_scene("output.history_particles=[1, 4]", "time.t_end=0.01"))
+    sim.step(sim.stable_dt())
+    sim.record_history()
+    state = sim.state_dict()
+    assert list(state["history_force_particles"]) == [1, 4]
+    same = Simulation(small_scene("output.history_particles=[1, 4]", "time.t_end=0.01"))
+    same.load_state_dict(state)
+    assert np.shape(same.history["force_hydro"][0]) == (2, 3)
+    other = Simulation(small_scene("output.history_particles=[1, 5]", "time.t_end=0.01"))
+    with pytest.raises(ValueError, match=r"output.history_particles: \[1, 5\] differs from the "
+                                         r"checkpoint's \[1, 4\]"):
+        other.load_state_dict(state)
+    old = dict(state)
+    del old["history_force_particles"]  # a checkpoint from before the list: every particle's
+    with pytest.raises(ValueError, match="output.history_particles"):
+        Simulation(small_scene("output.history_particles=[1, 4]")).load_state_dict(
+            {k: v for k, v in old.items()})

@@ -50,6 +50,11 @@ def build_grid(scene) -> Grid:
     return Grid(g["nx"], g["ny"], g["nz"], d["lx"], d["ly"], d["lz"])
 
 
+def _short_list(a, most: int = 8) -> str:
+    a = [int(i) for i in np.asarray(a).ravel()]
+    return str(a) if len(a) <= most else f"[{', '.join(map(str, a[:most]))}, ... ({len(a)} particles)]"
+
+
 class Simulation:
     def __init__(self, scene: dict, threads: int = 1):
         """``threads``: numba threads (process-wide: set here, with the kernel variant)."""
@@ -251,6 +256,18 @@ class Simulation:
         listed = self.scene["output"].get("history_particles", "all")
         return np.arange(self.particles.n) if listed == "all" else np.asarray(listed, dtype=np.int64)
 
+    def _check_history_particles(self, saved):
+        """A resumed history must keep the checkpoint's force columns (output.history_particles
+        may not change across a resume; a checkpoint without the list has every particle's)."""
+        listed = self.history_particles()
+        if saved is None:
+            saved = np.arange(self.particles.n)
+        cols = next((np.shape(self.history[k][0])[0] for k in FORCE_NAMES
+                     if self.history.get(k)), len(saved))
+        if cols != len(saved) or not np.array_equal(np.asarray(saved), listed):
+            raise ValueError(f"output.history_particles: {_short_list(listed)} differs from the "
+                             f"checkpoint's {_short_list(saved)} (allowed: the checkpoint's list)")
+
     def wall_contact(self) -> np.ndarray:
         """(n,) wall-contact code of every particle now: 0 none, 1 sticking, 2 sliding
         (``dynamics.rolling``)."""
@@ -300,6 +317,7 @@ class Simulation:
             d["particles/fluid_off"] = self.particles.fluid_off
             d.update({f"step_forces/{k}": v for k, v in self.step_forces.items()})
             d.update({f"history/{k}": np.array(v) for k, v in self.history.items()})
+            d["history_force_particles"] = self.history_particles()
         if self.collisions is not None:
             d.update({f"collisions/{k}": v for k, v in self.collisions.state_dict().items()})
         if self.forcing.converged:
@@ -325,6 +343,7 @@ class Simulation:
             for k, v in sub("step_forces/").items():
                 self.step_forces[k][...] = v
             self.history = {k: list(v) for k, v in sub("history/").items()}
+            self._check_history_particles(d.get("history_force_particles"))
             if "time" in self.history and "wall_contact" not in self.history:
                 # a checkpoint written before the contact state was recorded: unknown there
                 self.history["wall_contact"] = [np.full(self.particles.n, UNKNOWN, dtype=np.int64)
