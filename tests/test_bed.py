@@ -340,8 +340,9 @@ def test_flow_rate_fits_recover_a_cubic_law_with_a_threshold():
     assert np.isnan(flow_rate_fits(theta[:2], q[:2], mobile=[False, True])["exponent"])
 
 
-def test_resume_with_other_history_particles_is_refused():
-    # the history's force columns are the listed particles': a resume may not change the list
+def test_resume_keeps_or_cuts_the_history_particles_but_cannot_add_one():
+    # the history's force columns are the listed particles': a resume may keep the list or cut
+    # it down to some of them (the columns are sliced), not add a particle
     from rollsphere.dynamics.simulation import Simulation
 
     sim = Simulation(small_scene("output.history_particles=[1, 4]", "time.t_end=0.01"))
@@ -352,12 +353,15 @@ def test_resume_with_other_history_particles_is_refused():
     same = Simulation(small_scene("output.history_particles=[1, 4]", "time.t_end=0.01"))
     same.load_state_dict(state)
     assert np.shape(same.history["force_hydro"][0]) == (2, 3)
+    cut = Simulation(small_scene("output.history_particles=[4]", "time.t_end=0.01"))
+    cut.load_state_dict(state)
+    assert np.array_equal(cut.history["force_hydro"][0], sim.history["force_hydro"][0][1:])
     other = Simulation(small_scene("output.history_particles=[1, 5]", "time.t_end=0.01"))
-    with pytest.raises(ValueError, match=r"output.history_particles: \[1, 5\] differs from the "
-                                         r"checkpoint's \[1, 4\]"):
+    with pytest.raises(ValueError, match=r"output.history_particles: \[1, 5\] is not in the "
+                                         r"checkpoint's \[1, 4\] \(allowed: the checkpoint's"):
         other.load_state_dict(state)
-    old = dict(state)
-    del old["history_force_particles"]  # a checkpoint from before the list: every particle's
-    with pytest.raises(ValueError, match="output.history_particles"):
-        Simulation(small_scene("output.history_particles=[1, 4]")).load_state_dict(
-            {k: v for k, v in old.items()})
+    old = {k: v for k, v in state.items() if k != "history_force_particles"}
+    # a checkpoint from before the list held every particle's forces: these 2 columns do not fit
+    with pytest.raises(ValueError, match=r"output.history_particles: the checkpoint's force "
+                                         r"history has 2 particle columns, its list 16"):
+        Simulation(small_scene("output.history_particles=all")).load_state_dict(old)

@@ -341,7 +341,9 @@ def bed_scaling(counts, threads: int, steps: int, batches: int, cpd: float = 8.0
     """Cost of a step against the number of grains at a fixed grid (issue 17): for each count, the
     step's median, its phases and the collision model's share; a table at the end. With
     ``compare_threads`` T each bed is stepped again on T threads in the same process (the same
-    settled bed, memoised), alternating one batch each, and the table gains the speed-up."""
+    settled bed, memoised, from the same state), alternating one batch each; the table's step
+    times are then those A/B batches' medians, with the speed-up (the phases are of the first,
+    one-thread timing)."""
     from .discrete.threads import set_threads
     from .dynamics.simulation import Simulation
 
@@ -349,7 +351,6 @@ def bed_scaling(counts, threads: int, steps: int, batches: int, cpd: float = 8.0
     for n in counts:
         t0 = time.perf_counter()
         scene = bed_scene(n, cpd)
-        set_threads(threads)
         sim = Simulation(scene, threads=threads)
         setup = time.perf_counter() - t0
         warm, per_step = time_steps(sim, steps, batches)
@@ -362,6 +363,9 @@ def bed_scaling(counts, threads: int, steps: int, batches: int, cpd: float = 8.0
             set_threads(compare_threads)
             other = Simulation(scene, threads=compare_threads)
             warm_t, _ = time_steps(other, steps, 0)
+            set_threads(threads)
+            other.load_state_dict(sim.state_dict())  # the same flow and bed from here on
+            other.restore_clock(sim.time, sim.step_count, sim.max_divergence)
             one, more = [], []
             for _ in range(batches):  # A/B in turn: the same machine load for both
                 for s_, out, t in ((sim, one, threads), (other, more, compare_threads)):

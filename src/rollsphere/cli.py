@@ -176,9 +176,11 @@ def cmd_bench(args) -> int:
     elif args.what == "cold-start":
         bench.cold_start(args.scene, args.set or [])
     elif args.what == "bed-scaling":
-        if args.compare_threads:
-            _set_threads(args.compare_threads)  # the range check
-            _set_threads(args.threads)
+        import numba
+
+        limit = numba.config.NUMBA_NUM_THREADS
+        if args.compare_threads is not None and not 1 <= args.compare_threads <= limit:
+            raise ValueError(f"--compare-threads: {args.compare_threads} (allowed: 1 to {limit})")
         bench.bed_scaling(args.counts, args.threads, args.steps, args.batches,
                           compare_threads=args.compare_threads)
     return 0

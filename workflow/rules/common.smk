@@ -158,11 +158,16 @@ def bed_reference():
         sc = load_scene(BED["scene"], BED_SIZE + list(BED["overrides"]))
     except SceneError as exc:
         raise WorkflowError(f"invalid workflow config: key 'bed.scene': {exc}") from None
-    b, ref = sc["bed"], sc["reference"]
-    g = sc["gravity"]
-    shields = ref["sigma_ref"] / ((b["density"] - sc["fluid"]["density"]) * abs(g[1]) * b["diameter"])
-    return {"viscosity": sc["fluid"]["viscosity"], "re_ref": ref["re_ref"], "gravity": g,
-            "t_ref": ref["t_ref"], "shields": shields}
+    ref, tm = sc["reference"], sc["time"]
+    if "shields" not in ref:
+        raise WorkflowError("invalid workflow config: key 'bed.scene': no clear-channel Shields "
+                            "number (allowed: a bed scene with gravity and an x driving)")
+    # the scene's times in solver units: bed.vary = driving gives them so (time.unit = solver),
+    # since t_ref changes with the driving and the contacts' time step limit does not
+    times = [f"time.dt_max={tm['dt_max']!r}"] if tm["dt_max"] is not None else []
+    times += [f"time.startup={tm['startup']!r}", f"output.snapshots={sc['output']['snapshots']!r}"]
+    return {"viscosity": sc["fluid"]["viscosity"], "re_ref": ref["re_ref"], "gravity": sc["gravity"],
+            "t_ref": ref["t_ref"], "shields": ref["shields"], "times": times}
 
 
 def bed_run(theta):
@@ -177,7 +182,7 @@ def bed_run(theta):
         g = ", ".join(repr(float(a)) for a in ref["gravity"])
         vary = [f"fluid.viscosity={ref['viscosity']!r}",
                 f"driving.re_ref={ref['re_ref'] * theta / ref['shields']!r}",
-                f"gravity={{vector: [{g}]}}", "time.unit=solver",
+                f"gravity={{vector: [{g}]}}", "time.unit=solver", *ref["times"],
                 f"time.t_end={BED['t_end'] * ref['t_ref']!r}",
                 f"budgets.average_from={BED['window_start'] * ref['t_ref']!r}"]
     else:

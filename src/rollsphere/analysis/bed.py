@@ -135,7 +135,7 @@ def bed_measures(run, t0: float) -> dict:
     # steadiness: the window's second half against its first, relative to the window's mean
     first, second = np.array_split(np.flatnonzero(sel), 2)
     for k in ("q_p", "theta", "h_f"):
-        out[f"{k}_trend"] = (float(np.mean(s[k][second]) - np.mean(s[k][first])) / out[k]
+        out[f"{k}_trend"] = (float(np.mean(s[k][second]) - np.mean(s[k][first])) / abs(out[k])
                              if first.size and second.size and out[k] else float("nan"))
     sc = run["scene"]
     nu = sc["fluid"]["viscosity"] / sc["fluid"]["density"]
@@ -166,13 +166,11 @@ AUSSILLOUS_B17 = (
     ("A10", 0.35, 7.04e-3, 5.17e-3, 8.91e-3),
 )
 MOBILE_Q = 1e-4  # q_p / q_f above which a run is taken as above the threshold (for the fits)
-# exponents of the flow rate against the Shields number in laminar bedload experiments and
-# simulations (the abstracts of the papers): 3 above the threshold (Aussillous et al. 2013;
-# Kidanemariam & Uhlmann 2014, their normalisation not read here), and 1.75 +- 0.25 for the
-# Einstein number against theta - theta_c with the bed height offset by half a grain (Lobkovsky,
-# Orpe, Molloy, Kudrolli & Rothman 2008, J. Fluid Mech. 605, 47-58)
-EXPONENT_REFERENCES = (("Aussillous et al. 2013; Kidanemariam & Uhlmann 2014", 3.0, 0.3),
-                       ("Lobkovsky et al. 2008 (Einstein number, theta - theta_c)", 1.75, 0.25))
+# The reference exponents (the papers' abstracts): the flow rate grows with the third power of the
+# Shields number above the threshold (Aussillous et al. 2013; Kidanemariam & Uhlmann 2014, their
+# normalisation not read here); the Einstein number like (theta - theta_c)^(1.75 +- 0.25), theta
+# with the bed height offset by half a grain (Lobkovsky, Orpe, Molloy, Kudrolli & Rothman 2008,
+# J. Fluid Mech. 605, 47-58): a law no fit here measures directly (the cubic fixes the power 3).
 
 
 def flow_rate_fits(theta, q, mobile=None) -> dict:

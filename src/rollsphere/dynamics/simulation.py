@@ -50,8 +50,11 @@ def build_grid(scene) -> Grid:
     return Grid(g["nx"], g["ny"], g["nz"], d["lx"], d["ly"], d["lz"])
 
 
-def _short_list(a, most: int = 8) -> str:
+def _short_list(a, n: int, most: int = 8) -> str:
+    """A list of particle indices for a message: 'all' for all n of them, else the first few."""
     a = [int(i) for i in np.asarray(a).ravel()]
+    if a == list(range(n)):
+        return "all"
     return str(a) if len(a) <= most else f"[{', '.join(map(str, a[:most]))}, ... ({len(a)} particles)]"
 
 
@@ -257,16 +260,26 @@ class Simulation:
         return np.arange(self.particles.n) if listed == "all" else np.asarray(listed, dtype=np.int64)
 
     def _check_history_particles(self, saved):
-        """A resumed history must keep the checkpoint's force columns (output.history_particles
-        may not change across a resume; a checkpoint without the list has every particle's)."""
+        """The resumed history's force columns: the checkpoint's (a checkpoint without the list
+        has every particle's), cut down to output.history_particles when that lists some of
+        them; a particle the checkpoint did not keep cannot be added."""
         listed = self.history_particles()
-        if saved is None:
-            saved = np.arange(self.particles.n)
+        saved = np.arange(self.particles.n) if saved is None else np.asarray(saved, dtype=np.int64)
         cols = next((np.shape(self.history[k][0])[0] for k in FORCE_NAMES
                      if self.history.get(k)), len(saved))
-        if cols != len(saved) or not np.array_equal(np.asarray(saved), listed):
-            raise ValueError(f"output.history_particles: {_short_list(listed)} differs from the "
-                             f"checkpoint's {_short_list(saved)} (allowed: the checkpoint's list)")
+        if cols != len(saved):
+            raise ValueError(f"output.history_particles: the checkpoint's force history has {cols} "
+                             f"particle columns, its list {len(saved)} (allowed: a checkpoint "
+                             f"written by rollsphere)")
+        if not np.isin(listed, saved).all():
+            raise ValueError(f"output.history_particles: {_short_list(listed, self.particles.n)} "
+                             f"is not in the checkpoint's {_short_list(saved, self.particles.n)} "
+                             f"(allowed: the checkpoint's particles or some of them)")
+        if not np.array_equal(saved, listed):
+            keep = np.searchsorted(saved, listed)
+            for k in FORCE_NAMES:
+                if k in self.history:
+                    self.history[k] = [a[keep] for a in self.history[k]]
 
     def wall_contact(self) -> np.ndarray:
         """(n,) wall-contact code of every particle now: 0 none, 1 sticking, 2 sliding

@@ -14,7 +14,8 @@ from .provenance import provenance, write_provenance_attrs
 from .runfile import write_history
 
 CHECKPOINT_FORMAT = "rollsphere-checkpoint-1"
-# scene keys that may change between a checkpoint and a resumed run
+# scene keys that may change between a checkpoint and a resumed run (output.history_particles
+# only to some of the checkpoint's particles: Simulation._check_history_particles)
 RESUMABLE_CHANGES = ("input", "name", "description", "output")
 
 

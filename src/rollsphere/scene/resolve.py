@@ -314,6 +314,12 @@ def _resolve(raw: dict) -> dict:
     else:
         gvec = [0.0, 0.0, 0.0]
     out["gravity"] = gvec
+    # the clear channel's Shields number of this gravity (what gravity.shields gives), if any
+    if d_first is not None and ref["kind"] == "poiseuille" and gvec[1] != 0.0:
+        first_density = particles[0]["density"] if particles else bed["density"]
+        ratio = grav.get("reference_density_ratio", first_density / rho)
+        if ratio > 1:
+            ref["shields"] = ref["sigma_ref"] / ((ratio - 1.0) * rho * d_first * abs(gvec[1]))
     if bed and not gvec[1] < 0:
         raise SceneError("bed: the grains settle onto the bottom wall under gravity (allowed: "
                          "gravity.shields, or a gravity.vector with g_y < 0)")
@@ -370,8 +376,8 @@ def _resolve(raw: dict) -> dict:
     listed = s["output"]["history_particles"]
     if listed != "all":
         if listed and max(listed) >= n_grains:
-            raise SceneError(f"output.history_particles: index {max(listed)} (allowed: 0 to "
-                             f"{n_grains - 1}, the scene's particles)")
+            allowed = f"0 to {n_grains - 1}, the scene's particles" if n_grains else "none: no particles"
+            raise SceneError(f"output.history_particles: index {max(listed)} (allowed: {allowed})")
         out["output"]["history_particles"] = sorted(int(i) for i in listed)
     grains = particles + ([{"density": bed["density"], "motion": "free"}] if bed else [])
     out["ibm"] = dict(s["ibm"], forcing=_forcing(s["ibm"]["forcing"], grains, rho))

@@ -54,7 +54,7 @@ def frozen_state_forces(scene_path, sets=(), t0=1.0, cfl0=0.25, cfls=(0.5, 0.25,
             dt = sim.stable_dt()
             sim.step(dt)
             for k in FORCES:  # the step-averaged forces of the step just taken
-                impulse[k] += dt * sim.history[k][-1][0]
+                impulse[k] += dt * sim.step_forces[k][0]
         m = {k: v / (sim.time - t1) for k, v in impulse.items()}
         m.update(cfl=cfl, u_p=float(sim.particles.u[0, 0]), omega_p=float(sim.particles.omega[0, 2]))
         echo(f"cfl {cfl:<7g} F_h = ({m['force_hydro'][0]:.6f}, {m['force_hydro'][1]:.6f})  "

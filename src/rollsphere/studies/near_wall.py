@@ -92,8 +92,13 @@ def steady_summary(summary: dict, history: dict) -> dict:
     out = {**summary, "particles": [dict(p) for p in summary["particles"]]}
     p = out["particles"][0]
     t = history["time"]
-    fh = [steady_value(t, history["force_hydro"][:, 0, d]) for d in range(3)]
-    th = [steady_value(t, history["torque_hydro"][:, 0, d]) for d in range(3)]
+    listed = list(history.get("attrs", {}).get("force_particles", range(len(summary["particles"]))))
+    if 0 not in listed:
+        raise ValueError("output.history_particles: the near-wall coefficients need particle 0's "
+                         "forces (allowed: all, or a list with 0)")
+    c = listed.index(0)  # particle 0's column of the force histories
+    fh = [steady_value(t, history["force_hydro"][:, c, d]) for d in range(3)]
+    th = [steady_value(t, history["torque_hydro"][:, c, d]) for d in range(3)]
     fl, tl = p.get("force_lubrication_model", [0.0] * 3), p.get("torque_lubrication_model", [0.0] * 3)
     p.update({"force_hydro": fh, "torque_hydro": th,
               "force_hydro_lubricated": [a + b for a, b in zip(fh, fl)],
