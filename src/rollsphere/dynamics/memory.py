@@ -127,7 +127,10 @@ def estimate(scene) -> dict:
 
     steps = estimate_steps(scene)
     records = 1 + (steps or 0) // scene["output"]["history_every"] if particles else 0
-    per_record = ((len(STATE_NAMES) + len(FORCE_NAMES)) * (F8 * 3 * n_p + ARRAY_OVERHEAD)
+    listed = scene["output"].get("history_particles", "all")
+    n_forces = n_p if listed == "all" else len(listed)   # the particles whose forces are kept
+    per_record = (len(STATE_NAMES) * (F8 * 3 * n_p + ARRAY_OVERHEAD)
+                  + len(FORCE_NAMES) * (F8 * 3 * n_forces + ARRAY_OVERHEAD)
                   + F8 * n_p + ARRAY_OVERHEAD)   # and the wall-contact code
     parts["history"] = 2 * records * per_record   # the lists, and their stacked copy when written
 
