@@ -30,7 +30,8 @@ import numpy as np
 import pytest
 
 from rollsphere.analysis import budgets, exact, traction
-from rollsphere.discrete.geometry import OFFSETS, edge_fraction, inner_integrals, volume_fraction
+from rollsphere.discrete.geometry import (OFFSETS, edge_fraction, edge_fractions, inner_integrals,
+                                          volume_fraction)
 from rollsphere.discrete.kernel import roma
 from rollsphere.discrete.rk3 import ALPHA, GAMMA
 from rollsphere.dynamics import fluid as fluid_module
@@ -351,6 +352,17 @@ def random_phi(seed):
     return edge_phi
 
 
+def random_phi_all(seed):
+    """The ledger's batched phi (``geometry.edge_fractions``: every particle's box at once)
+    replaced by random numbers in [0, 1) on the boxes."""
+    rng = np.random.default_rng(seed)
+
+    def edge_phis(x, radius, h, ny, lo, alpha):
+        edge_fractions(x, radius, h, ny, lo, alpha)
+        alpha[...] = rng.random(alpha.shape)
+    return edge_phis
+
+
 _particle_forces = ledger_module.MomentumLedger.particle_forces
 
 
@@ -378,7 +390,7 @@ def _one_percent_off(weights, k):
 # mutation: (scene, [(object, attribute, value)], checks that must turn red, checks that stay
 # green: the step-integrated residual cannot see a wrong phi or a wrong split)
 MUTATIONS = {
-    "phi_random": ("couette", [(ledger_module, "edge_fraction", random_phi(1)),
+    "phi_random": ("couette", [(ledger_module, "edge_fractions", random_phi_all(1)),
                                (budgets, "edge_fraction", random_phi(2))],
                    ["checks.fluid_stress_exact_phi", "checks.step_against_instantaneous"],
                    ["eq10_step.residual"]),
