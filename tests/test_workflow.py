@@ -8,6 +8,7 @@ import re
 import subprocess
 import sys
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
@@ -138,6 +139,25 @@ def test_quick_summaries_hold_the_rolling_state(quick):
         assert math.isfinite(r["slip_velocity"][0]) and math.isfinite(r["rolling_ratio"]), path
     dens = pd.read_csv(work / QUICK / "tables" / "density_sweep.csv")
     assert dens[["u_slip", "rolling_ratio"]].map(math.isfinite).all().all()
+
+
+@pytest.mark.slow
+def test_quick_bed_study_gaps_are_the_budget_tables_in_sigma_ref(quick):
+    """The bed study's gaps are the largest of the runs' budget tables, which are in sigma_ref
+    already (analysis.budgets), and the closed balance's total stress falls by 2 sigma_ref per
+    channel height in the clear fluid (the Poiseuille slope f_x ly / sigma_ref = 2): a second
+    division by sigma_ref (the session-9 bug) fails both."""
+    work, _ = quick
+    table = pd.read_csv(work / QUICK / "tables" / "bed_flow_rate.csv")
+    assert len(table) >= 2
+    for _, row in table.iterrows():
+        run = work / QUICK / "runs" / row["run"]
+        surface = pd.read_csv(run / "budget_mixture_local_surface.csv")
+        assert row["gap_closed_surface"] == pytest.approx(surface["gap"].abs().max(), rel=1e-12)
+        closed = pd.read_csv(run / "budget_mixture_local.csv")
+        top = closed[closed["y_over_ly"] > 0.8]
+        slope = np.polyfit(top["y_over_ly"], top["total"], 1)[0]
+        assert slope == pytest.approx(-2.0, rel=0.05), (row["run"], slope)
 
 
 @pytest.mark.slow

@@ -22,8 +22,7 @@ for run_id, theta_set, h5 in zip(sm.params.runs, sm.params.shields, sm.input.h5)
     t0 = sm.params.window_time  # solver time: bed.window_start in the bed scene's t_ref
     row = {"run": run_id, "shields_clear_channel": theta_set, **bed.study_row(run, t0, tables)}
     rows.append(row)
-    profiles.append((f"theta_set {theta_set:g}", tables["mixture_local"], tables["eq16"],
-                     run["scene"]["reference"]["sigma_ref"]))
+    profiles.append((f"theta_set {theta_set:g}", tables["mixture_local"], tables["eq16"]))
 df = pd.DataFrame(rows).sort_values("theta").reset_index(drop=True)
 mobile = df["q_p_over_q_f"] > bed.MOBILE_Q
 fits = {q: bed.flow_rate_fits(df["theta"], df[q], mobile) for q in ("q_viscous", "q_p_over_q_f")}

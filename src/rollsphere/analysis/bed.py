@@ -198,11 +198,11 @@ def study_row(run, t0: float, budget_tables: dict | None = None) -> dict:
     the locally closed one (plane cut, step-integrated over the window, and with the IBM force on
     the sharp surface)."""
     row = bed_measures(run, t0)
-    sigma = run["scene"]["reference"]["sigma_ref"]
     if budget_tables:
         for key, table, col in (("gap_eq16", "eq16", "gap"),
                                 ("gap_closed", "mixture_local", "gap"),
                                 ("gap_closed_surface", "mixture_local_surface", "gap")):
             if table in budget_tables:
-                row[key] = float(np.max(np.abs(budget_tables[table][col]))) / sigma
+                # the budget tables are in units of sigma_ref already (analysis.budgets)
+                row[key] = float(np.max(np.abs(budget_tables[table][col])))
     return row

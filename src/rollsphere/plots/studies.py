@@ -214,13 +214,13 @@ def bed_flow_rate(df, fits, reference, path):
 
 def bed_budgets(profiles, path):
     """The bed study's budgets: per run, the locally closed mixture balance (its total stress and
-    gap) and the paper-form Eq. 16 gap against y, in sigma_ref."""
+    gap) and the paper-form Eq. 16 gap against y, in sigma_ref (the budget tables' own unit)."""
     fig, axes = plt.subplots(1, 2, figsize=(8.0, 4.0), sharey=True)
-    for i, (label, closed, eq16, sigma) in enumerate(profiles):
+    for i, (label, closed, eq16) in enumerate(profiles):
         c = f"C{i}"
-        axes[0].plot(closed["total"] / sigma, closed["y_over_ly"], c, label=f"{label}: total")
-        axes[0].plot(eq16["gap"] / sigma, eq16["y_over_ly"], c + "--", label=f"{label}: Eq. 16 gap")
-        axes[1].plot(closed["gap"] / sigma, closed["y_over_ly"], c, label=label)
+        axes[0].plot(closed["total"], closed["y_over_ly"], c, label=f"{label}: total")
+        axes[0].plot(eq16["gap"], eq16["y_over_ly"], c + "--", label=f"{label}: Eq. 16 gap")
+        axes[1].plot(closed["gap"], closed["y_over_ly"], c, label=label)
     axes[0].set_xlabel("stress / sigma_ref")
     axes[0].set_ylabel("y / L_y")
     axes[0].legend(fontsize=6)
