@@ -115,6 +115,7 @@ def bed_series(run) -> dict:
     out["time"] = t
     out["diameter"] = d_mean
     out["viscosity"] = mu
+    out["buoyant_weight"] = drho * g  # (rho_p - rho_f) |g|, per unit volume
     return out
 
 
@@ -137,17 +138,14 @@ def bed_measures(run, t0: float) -> dict:
     for k in ("q_p", "theta", "h_f"):
         out[f"{k}_trend"] = (float(np.mean(s[k][second]) - np.mean(s[k][first])) / abs(out[k])
                              if first.size and second.size and out[k] else float("nan"))
-    sc = run["scene"]
-    nu = sc["fluid"]["viscosity"] / sc["fluid"]["density"]
-    rho_p = float(np.mean(run["particles"]["attrs"]["density"]))
-    g_red = (rho_p / sc["fluid"]["density"] - 1) * float(np.linalg.norm(sc["gravity"]))
-    out["galileo"] = math.sqrt(g_red * s["diameter"] ** 3) / nu
+    rho_f, d3 = run["scene"]["fluid"]["density"], s["diameter"] ** 3
+    nu = s["viscosity"] / rho_f
+    g_red = s["buoyant_weight"] / rho_f  # g' = (rho_p / rho_f - 1) |g|
+    out["galileo"] = math.sqrt(g_red * d3) / nu
     out["q_p_over_q_f"] = out["q_p"] / out["q_f"] if out["q_f"] else float("nan")
     out["q_p_over_nu"] = out["q_p"] / nu
-    drho = rho_p - sc["fluid"]["density"]
-    out["q_viscous"] = out["q_p"] * sc["fluid"]["viscosity"] / (
-        drho * float(np.linalg.norm(sc["gravity"])) * s["diameter"] ** 3)
-    out["einstein"] = out["q_p"] / math.sqrt(g_red * s["diameter"] ** 3)
+    out["q_viscous"] = out["q_p"] * s["viscosity"] / (s["buoyant_weight"] * d3)
+    out["einstein"] = out["q_p"] / math.sqrt(g_red * d3)
     out["re_bulk"] = out["q_f"] / nu  # Re_b = q_f / nu ([B17] Eq. 31)
     out["h_f_over_d"] = out["h_f"] / s["diameter"]
     out["h_m_over_d"] = out["h_m"] / s["diameter"]

@@ -255,9 +255,12 @@ class Simulation:
 
     def history_particles(self) -> np.ndarray:
         """Indices of the particles whose forces and torques the history records
-        (output.history_particles; all by default)."""
-        listed = self.scene["output"].get("history_particles", "all")
-        return np.arange(self.particles.n) if listed == "all" else np.asarray(listed, dtype=np.int64)
+        (output.history_particles; all by default), worked out once."""
+        if getattr(self, "_history_particles", None) is None:
+            listed = self.scene["output"].get("history_particles", "all")
+            self._history_particles = (np.arange(self.particles.n) if listed == "all"
+                                       else np.asarray(listed, dtype=np.int64))
+        return self._history_particles
 
     def _check_history_particles(self, saved):
         """The resumed history's force columns: the checkpoint's (a checkpoint without the list
